@@ -20,6 +20,7 @@ from models.drill import Drill
 from models.femur import FemurPhantom, Thigh
 from models.markers import LedMarker
 from models.nail import NailDeformation, NailDesign
+from models.procedure import ErrorSources, Events, Surgeon
 from models.robot import JOINT_NAMES, LaserRobot
 from models.tracker import PoseNoiseTracker, StereoCamera
 
@@ -90,6 +91,11 @@ class TrackerSection:
     pose_noise_model: str = param(
         "polaris_vega", doc="pose-noise comparison profile (catalogue `pose_trackers/`)"
     )
+    source: str = param(
+        "pose_noise",
+        choices=("pose_noise", "stereo"),
+        doc="what tracks in a run: the pose-noise profile, or the rendered stereo rig",
+    )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -134,6 +140,9 @@ class Scenario:
     drill: DrillSection = param(DrillSection(), doc="drill")
     plate: PlateSection = param(PlateSection(), doc="calibration plate")
     xray: XrayExposure = param(XrayExposure(), doc="X-ray dose and image chain")
+    surgeon: Surgeon = param(Surgeon(), doc="the simulated surgeon's hand")
+    errors: ErrorSources = param(ErrorSources(), doc="error sources of the twin (off: exact)")
+    events: Events = param(Events(), doc="what happens after imaging")
 
 
 @dataclass(frozen=True, kw_only=True)

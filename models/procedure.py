@@ -1,0 +1,73 @@
+"""The people and events of a run: the simulated surgeon's hand, error-source switches, and what
+happens after imaging (the leg moves, a marker is covered).
+
+These are scenario sections (``[surgeon]``, ``[errors]``, ``[events]``); sources and reasons of
+the defaults are in ``docs/models.md`` ("Surgeon").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from models.config import param
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Surgeon:
+    """How the simulated surgeon sets the drill on the laser dot and pivots it onto the beam.
+
+    The tip lands on the dot with a normal error of ``tip_error_mm`` per axis in the skin plane;
+    the surgeon then pivots about the tip, each reaction moving the drill's rear toward the beam by
+    ``pivot_gain`` of the gap, with ``tremor_mm`` of normal hand tremor per axis at the rear, until
+    the sensor reports a hit for ``hold_frames`` consecutive tracker frames; then drills along the
+    axis held.  ``start_tilt_deg`` is how far off the beam the drill starts.
+    """
+
+    tip_error_mm: float = param(0.3, unit="mm", lo=0.0, hi=5.0, doc="tip placement error, sd")
+    tremor_mm: float = param(0.15, unit="mm", lo=0.0, hi=5.0, doc="hand tremor at the rear, sd")
+    pivot_gain: float = param(0.35, lo=0.01, hi=1.0, doc="share of the gap closed per reaction")
+    reaction_s: float = param(0.1, unit="s", lo=0.01, hi=2.0, doc="time between corrections")
+    start_tilt_deg: float = param(4.0, unit="deg", lo=0.0, hi=30.0, doc="initial drill tilt")
+    hold_frames: int = param(3, lo=1, hi=100, doc="sensor-hit frames before drilling")
+    timeout_s: float = param(20.0, unit="s", lo=0.5, hi=600.0, doc="give up aligning after")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ErrorSources:
+    """Switches of the twin's error sources, so sweeps can attribute error: off means exact.
+
+    ``calibration``: off gives navigation the true ``K`` and ``carm_marker_from_xray`` and an
+    undistorted image chain; ``tracking``: tracker noise; ``image_noise``: quantum noise and blur
+    of the shots; ``deformation``: the nail's bend and torsion; ``robot``: the robot marker's
+    mounting error (and so the registration's); ``surgeon``: the hand's tip error and tremor.
+    """
+
+    calibration: bool = param(True, doc="C-arm calibration from plate shots (else exact)")
+    tracking: bool = param(True, doc="tracker noise")
+    image_noise: bool = param(True, doc="X-ray quantum noise and blur")
+    deformation: bool = param(True, doc="nail deformation after insertion")
+    robot: bool = param(True, doc="robot marker mounting error")
+    surgeon: bool = param(True, doc="surgeon's tip error and tremor")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Events:
+    """What happens after the imaging shot, before guidance (to test that guidance follows)."""
+
+    leg_shift_mm: Vec3 = param(
+        (0.0, 0.0, 0.0), unit="mm", lo=-200.0, hi=200.0, doc="leg moved after imaging, world"
+    )
+    leg_rotation_deg: Vec3 = param(
+        (0.0, 0.0, 0.0),
+        unit="deg",
+        lo=-30.0,
+        hi=30.0,
+        doc="leg turned after imaging about world x, y, z through the distal holes",
+    )
+    occlude_after_imaging: tuple[str, ...] = param(
+        (),
+        choices=("bone", "robot", "carm"),
+        doc="markers hidden from the tracker after imaging",
+    )
