@@ -16,7 +16,13 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import least_squares
 
-__all__ = ["Ellipse", "fit_ellipse", "fit_ellipse_algebraic", "orthogonal_distances"]
+__all__ = [
+    "Ellipse",
+    "fit_ellipse",
+    "fit_ellipse_algebraic",
+    "orthogonal_distances",
+    "orthogonal_jacobian",
+]
 
 MIN_POINTS = 6
 
@@ -73,11 +79,9 @@ def fit_ellipse_algebraic(points_px: npt.ArrayLike) -> Ellipse:
     return Ellipse((cx, cy), a, b, phi, 0.0, len(pts))
 
 
-def orthogonal_distances(
-    params: npt.ArrayLike, points_px: npt.ArrayLike, iterations: int = 8
-) -> np.ndarray:
-    """Signed orthogonal distances (px, positive outside) of points from ellipse
-    ``params = (cx, cy, a, b, phi)``."""
+def _foot_parameters(params, points_px, iterations: int) -> tuple[tuple, np.ndarray, tuple]:
+    """Ellipse parameters, the foot-point parameter ``t`` (N,) and the points in the ellipse's
+    axes (u, v)."""
     cx, cy, a, b, phi = (float(p) for p in params)
     pts = np.asarray(points_px, dtype=np.float64).reshape(-1, 2)
     c, s = np.cos(phi), np.sin(phi)
@@ -90,9 +94,40 @@ def orthogonal_distances(
         dg = (a * a - b * b) * (ct * ct - st * st) - u * a * ct - v * b * st
         dg = np.where(np.abs(dg) < 1e-12, 1e-12, dg)
         t = t - g / dg
+    return (cx, cy, a, b, phi), t, (u, v)
+
+
+def orthogonal_distances(
+    params: npt.ArrayLike, points_px: npt.ArrayLike, iterations: int = 8
+) -> np.ndarray:
+    """Signed orthogonal distances (px, positive outside) of points from ellipse
+    ``params = (cx, cy, a, b, phi)``."""
+    (_, _, a, b, _), t, (u, v) = _foot_parameters(params, points_px, iterations)
     distance = np.hypot(u - a * np.cos(t), v - b * np.sin(t))
     outside = (u / a) ** 2 + (v / b) ** 2 > 1.0
     return np.where(outside, distance, -distance)
+
+
+def orthogonal_jacobian(
+    params: npt.ArrayLike, points_px: npt.ArrayLike, iterations: int = 8
+) -> np.ndarray:
+    """(N, 5) derivatives of :func:`orthogonal_distances` with respect to ``(cx, cy, a, b, phi)``.
+
+    At the foot point ``x(t) = c + R(phi) (a cos t, b sin t)`` the signed distance is
+    ``n . (p - x(t))`` with ``n`` the outward unit normal; ``t`` is stationary there, so the
+    derivative is ``-n . dx/dparam`` at fixed ``t``.
+    """
+    (_, _, a, b, phi), t, _ = _foot_parameters(params, points_px, iterations)
+    ct, st = np.cos(t), np.sin(t)
+    nu, nv = b * ct, a * st  # outward normal in the ellipse's axes (gradient of the implicit form)
+    norm = np.hypot(nu, nv)
+    norm = np.where(norm > 0, norm, 1.0)
+    nu, nv = nu / norm, nv / norm
+    c, s = np.cos(phi), np.sin(phi)
+    nx, ny = c * nu - s * nv, s * nu + c * nv  # in the image
+    # d x / d phi = R'(phi) (a cos t, b sin t): in the ellipse's axes (-b sin t, a cos t)
+    d_phi = nu * (-b * st) + nv * (a * ct)
+    return -np.column_stack([nx, ny, nu * ct, nv * st, d_phi])
 
 
 def fit_ellipse(points_px: npt.ArrayLike) -> Ellipse:
@@ -102,7 +137,12 @@ def fit_ellipse(points_px: npt.ArrayLike) -> Ellipse:
     x0 = np.array([*start.centre_px, start.major_px, start.minor_px, start.angle_rad])
     if np.isclose(x0[2], x0[3], rtol=1e-6):
         x0[2] *= 1.0 + 1e-4  # keep the angle identifiable
-    solution = least_squares(lambda p: orthogonal_distances(p, pts), x0, method="lm")
+    solution = least_squares(
+        lambda p: orthogonal_distances(p, pts),
+        x0,
+        jac=lambda p: orthogonal_jacobian(p, pts),
+        method="lm",
+    )
     cx, cy, a, b, phi = _canonical(*solution.x)
     residual = float(np.sqrt(np.mean(orthogonal_distances((cx, cy, a, b, phi), pts) ** 2)))
     return Ellipse((float(cx), float(cy)), float(a), float(b), phi, residual, len(pts))

@@ -132,21 +132,37 @@ def _undistort(image: np.ndarray, K: np.ndarray, distortion: Distortion | None) 
 
 def _edges(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(edge points (N, 2) x/y, gradient (N, 2), smoothed sqrt image)."""
-    smooth = cv2.GaussianBlur(np.sqrt(np.maximum(values, 0.0)), (0, 0), EDGE_SIGMA_PX)
-    gx = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3)
-    gy = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3)
+    root = cv2.sqrt(cv2.max(np.asarray(values, dtype=np.float32), 0.0))
+    smooth = cv2.GaussianBlur(root, (0, 0), EDGE_SIGMA_PX)
     scale = 16.0  # Canny takes int16 gradients
-    edges = cv2.Canny(
-        np.round(gx * scale).astype(np.int16),
-        np.round(gy * scale).astype(np.int16),
-        CANNY_LOW * scale,
-        CANNY_HIGH * scale,
-        L2gradient=True,
-    )
-    rows, cols = np.nonzero(edges)
-    points = np.column_stack([cols, rows]).astype(np.float64)
-    gradient = np.column_stack([gx[rows, cols], gy[rows, cols]]).astype(np.float64)
-    return points, gradient, smooth
+    gx = cv2.Sobel(smooth, cv2.CV_16S, 1, 0, ksize=3, scale=scale)
+    gy = cv2.Sobel(smooth, cv2.CV_16S, 0, 1, ksize=3, scale=scale)
+    edges = cv2.Canny(gx, gy, CANNY_LOW * scale, CANNY_HIGH * scale, L2gradient=True)
+    found = cv2.findNonZero(edges)
+    if found is None:
+        return np.zeros((0, 2)), np.zeros((0, 2)), smooth
+    points = found.reshape(-1, 2).astype(np.float64)  # x, y in row-major order
+    return points, _sobel_at(smooth, found.reshape(-1, 2)), smooth
+
+
+def _sobel_at(image: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """The 3x3 Sobel gradient (x, y) of ``image`` at integer (N, 2) x/y points, as float64 (the
+    full-image ``cv2.Sobel`` there, reflect-101 border)."""
+    h, w = image.shape
+    x, y = points[:, 0], points[:, 1]
+
+    def reflect(i: np.ndarray, n: int) -> np.ndarray:
+        return np.abs(np.where(i >= n, 2 * (n - 1) - i, i))
+
+    xm, xp = reflect(x - 1, w), reflect(x + 1, w)
+    ym, yp = reflect(y - 1, h), reflect(y + 1, h)
+
+    def at(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        return image[rows, cols].astype(np.float64)
+
+    gx = (at(ym, xp) + 2 * at(y, xp) + at(yp, xp)) - (at(ym, xm) + 2 * at(y, xm) + at(yp, xm))
+    gy = (at(yp, xm) + 2 * at(yp, x) + at(yp, xp)) - (at(ym, xm) + 2 * at(ym, x) + at(ym, xp))
+    return np.column_stack([gx, gy])
 
 
 def _band_darkness(smooth: np.ndarray, band: NailBand) -> tuple[float, float]:
@@ -188,24 +204,23 @@ def find_nail_band(
     rho_max = int(np.ceil(np.hypot(*smooth.shape))) + 2
     n_bins = 2 * rho_max + w_hi + 2
     cos_tol = np.cos(np.radians(GRADIENT_TOLERANCE_DEG))
-    kernel = np.ones(3)
+    thetas = np.radians(np.arange(0.0, 180.0, THETA_STEP_DEG))
+    near, far = _polar_votes(points, unit, thetas, n_bins, rho_max, cos_tol)
+    near, far = _smooth3(near), _smooth3(far)  # darker / brighter at larger rho
+    n = n_bins - w_hi - 1
     candidates = []
-    for theta in np.radians(np.arange(0.0, 180.0, THETA_STEP_DEG)):
-        normal = np.array([np.cos(theta), np.sin(theta)])
-        along = unit @ normal
-        rho = np.round(points @ normal).astype(int) + rho_max
-        near = np.bincount(rho[along < -cos_tol], minlength=n_bins)  # darker at larger rho
-        far = np.bincount(rho[along > cos_tol], minlength=n_bins)  # brighter at larger rho
-        near = np.convolve(near, kernel, mode="same")
-        far = np.convolve(far, kernel, mode="same")
-        n = n_bins - w_hi - 1
-        # score[w, r] = min(near[r], far[r + w]): both contour lines must be there
-        shifted = np.stack([far[w : w + n] for w in widths])
-        score = np.minimum(near[None, :n], shifted)
-        for flat in np.argsort(score, axis=None)[-3:]:
-            wi, r = np.unravel_index(flat, score.shape)
-            if score[wi, r] >= MIN_BAND_VOTES:
-                candidates.append((int(score[wi, r]), theta, r - rho_max, int(widths[wi])))
+    # score[w, r] = min(near[r], far[r + w]): both contour lines must be there, so only the
+    # rho bins whose near line alone has the votes can score
+    for i, theta in enumerate(thetas):
+        rows = np.flatnonzero(near[i, :n] >= MIN_BAND_VOTES)
+        if rows.size == 0:
+            continue
+        score = np.minimum(near[i, rows][None, :], far[i, rows[None, :] + widths[:, None]])
+        best = np.argsort(score, axis=None, kind="stable")[-3:]
+        for wi, k in zip(*np.unravel_index(best, score.shape), strict=True):
+            if score[wi, k] >= MIN_BAND_VOTES:
+                votes = int(score[wi, k])
+                candidates.append((votes, theta, int(rows[k]) - rho_max, int(widths[wi])))
     candidates.sort(key=lambda c: -c[0])
     for votes, theta, rho_near, width in candidates[:40]:
         band = _refine_band(points, unit, theta, rho_near, width, votes)
@@ -215,6 +230,47 @@ def find_nail_band(
         if inside < DARKNESS_RATIO * outside:
             return band
     raise RecoveryRefused("no nail band found: no pair of parallel contours darker inside")
+
+
+def _polar_votes(
+    points: np.ndarray,
+    unit: np.ndarray,
+    thetas: np.ndarray,
+    n_bins: int,
+    rho_offset: int,
+    cos_tol: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Line votes with gradient polarity, (n_theta, n_bins) counts each.
+
+    Edge point ``p`` with unit gradient ``g`` votes for the line of normal ``n(theta)`` at
+    ``rho = round(p . n) + rho_offset``: into ``near`` when ``g . n < -cos_tol`` (darker toward
+    larger rho), into ``far`` when ``g . n > cos_tol``.  Only the few thetas within the
+    tolerance of each gradient's direction can vote, so only those are visited.
+    """
+    step = float(thetas[1] - thetas[0]) if len(thetas) > 1 else np.pi
+    n_theta = len(thetas)
+    reach = int(np.ceil(np.arccos(np.clip(cos_tol, -1.0, 1.0)) / step)) + 1
+    alpha = np.arctan2(unit[:, 1], unit[:, 0])
+    index = np.rint(alpha / step).astype(np.int64)[:, None] + np.arange(-reach, reach + 1)
+    wrapped = np.mod(index, n_theta)  # theta + pi is the same line with its normal flipped
+    cosine = np.cos(alpha[:, None] - thetas[wrapped])  # g . n(theta)
+    cos_t, sin_t = np.cos(thetas), np.sin(thetas)
+    votes = []
+    for side in (cosine < -cos_tol, cosine > cos_tol):
+        rows, cols = np.nonzero(side)
+        theta = wrapped[rows, cols]
+        rho = np.rint(points[rows, 0] * cos_t[theta] + points[rows, 1] * sin_t[theta])
+        flat = theta * n_bins + rho.astype(np.int64) + rho_offset
+        votes.append(np.bincount(flat, minlength=n_theta * n_bins).reshape(n_theta, n_bins))
+    return votes[0], votes[1]
+
+
+def _smooth3(counts: np.ndarray) -> np.ndarray:
+    """Each row's counts summed over three neighbouring bins (``np.convolve`` with ones(3))."""
+    out = counts.copy()
+    out[:, 1:] += counts[:, :-1]
+    out[:, :-1] += counts[:, 1:]
+    return out
 
 
 def _refine_band(points, unit, theta, rho_near, width, votes) -> NailBand | None:
