@@ -109,6 +109,22 @@ class RobotSection:
         (-250.0, 0.0, 0.0, 0.0), unit="mm, mm, deg, deg", doc="joint targets at the start"
     )
     marker: str = param("7", doc="marker pattern on the robot base")
+    marker_mount_offset_mm: Vec3 = param(
+        (2.5, -1.5, 3.0),
+        unit="mm",
+        lo=-50.0,
+        hi=50.0,
+        doc="true robot-marker origin minus the robot model's nominal `marker_in_base_mm`, in "
+        "robot_base (design choice: a mounting tolerance; robot registration recovers it)",
+    )
+    marker_mount_rotvec_deg: Vec3 = param(
+        (1.2, -0.8, 1.5),
+        unit="deg",
+        lo=-20.0,
+        hi=20.0,
+        doc="true robot-marker orientation relative to nominal, as a rotation vector in the "
+        "nominal marker frame (design choice: a mounting tolerance)",
+    )
 
 
 @dataclass(frozen=True, kw_only=True)

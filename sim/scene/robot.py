@@ -2,6 +2,12 @@
 
 The structure follows ``models.robot``: two slides, the tilt hinge about +x through the remote
 centre and the arc hinge about the tilted +z through it; the ``robot/laser`` site's +z is the beam.
+
+The robot marker sits on the base at its true mounting: the nominal pose (origin at the model's
+``marker_in_base_mm``, axes parallel to ``robot_base``, LEDs facing up) moved by the scenario's
+mounting error (``marker_mount_offset_mm``, ``marker_mount_rotvec_deg``), which robot registration
+(``sim.experiments.hand_eye``) has to recover.  `add_ee_marker` adds, only when asked, the
+temporary end-effector marker of that registration on the emitter.
 """
 
 from __future__ import annotations
@@ -29,6 +35,8 @@ from sim.scene.shapes import (
 from sim.units import m_from_mm
 
 ARC_PIECES = 8
+EE_MARKER_OWNER = "ee"
+"""Owner of the temporary end-effector marker: body ``ee_marker``, LEDs ``ee_marker/led_<i>``."""
 # laser frame in the arc frame: beam (+z) along the arc frame's +y.
 ARC_FROM_LASER_ROTATION = Rotation.from_euler("x", -90.0, degrees=True).as_matrix()
 
@@ -36,6 +44,24 @@ ARC_FROM_LASER_ROTATION = Rotation.from_euler("x", -90.0, degrees=True).as_matri
 def world_from_robot_base(section: RobotSection) -> np.ndarray:
     pose = translation(section.base_position_mm)
     pose[:3, :3] = Rotation.from_euler("z", section.base_yaw_deg, degrees=True).as_matrix()
+    return pose
+
+
+def nominal_robot_base_from_robot_marker(robot: LaserRobot) -> np.ndarray:
+    """(4, 4) designed marker pose on the base, mm: axes along ``robot_base``, LEDs up (+z)."""
+    return frame_from_axes([1, 0, 0], [0, 0, 1], robot.marker_in_base_mm)
+
+
+def robot_base_from_robot_marker(section: RobotSection, robot: LaserRobot) -> np.ndarray:
+    """(4, 4) true marker pose on the base, mm: the nominal one with the mounting error.
+
+    The origin moves by ``marker_mount_offset_mm`` (``robot_base`` axes); the orientation turns
+    by ``marker_mount_rotvec_deg`` about axes of the nominal marker frame.
+    """
+    pose = nominal_robot_base_from_robot_marker(robot)
+    error = Rotation.from_rotvec(section.marker_mount_rotvec_deg, degrees=True).as_matrix()
+    pose[:3, :3] = pose[:3, :3] @ error
+    pose[:3, 3] += np.asarray(section.marker_mount_offset_mm, dtype=float)
     return pose
 
 
@@ -60,9 +86,7 @@ def add_robot(
         60.0,
         "painted_steel",
     )
-    add_marker(
-        base, "robot", marker, frame_from_axes([1, 0, 0], [0, 0, 1], robot.marker_in_base_mm)
-    )
+    add_marker(base, "robot", marker, robot_base_from_robot_marker(section, robot))
     rcm = np.asarray(robot.rcm_in_base_mm)
     mass = robot.link_mass_kg
     limits = robot.joint_limits()
@@ -116,6 +140,39 @@ def add_robot(
         mass=mass,
     )
     add_site(emitter, names.LASER_SITE, np.eye(4))
+
+
+def default_laser_from_ee_marker() -> np.ndarray:
+    """(4, 4) where `add_ee_marker` puts the end-effector marker on the emitter, mm.
+
+    A bracket above the emitter (``laser`` -y is up at zero joints) holds the marker's LED
+    plane tilted about 28 deg from horizontal toward the default tracker (up and lateral); its
+    +y runs forward along the beam.  The registration treats this pose as unknown.
+    """
+    return frame_from_axes([1, 0, 0], [0, -0.88, -0.47], [-22.0, -30.0, -100.0])
+
+
+def add_ee_marker(
+    spec: mujoco.MjSpec, marker: LedMarker, laser_from_ee_marker: np.ndarray | None = None
+):
+    """Add the temporary end-effector marker to the emitter of a built robot (``spec`` edited).
+
+    Parameters
+    ----------
+    spec : mujoco.MjSpec
+        A spec with the robot in it (``add_robot``); recompile it afterwards.
+    marker : LedMarker
+        The pattern on the bracket.
+    laser_from_ee_marker : ndarray, shape (4, 4), optional
+        Its pose in the ``laser`` frame, mm; `default_laser_from_ee_marker` when omitted.
+
+    Returns
+    -------
+    The marker body, named ``ee_marker`` (owner `EE_MARKER_OWNER`).
+    """
+    pose = default_laser_from_ee_marker() if laser_from_ee_marker is None else laser_from_ee_marker
+    emitter = spec.body("robot/emitter_link")
+    return add_marker(emitter, EE_MARKER_OWNER, marker, pose)
 
 
 def _link(parent, name: str, pose_mm: np.ndarray):
