@@ -14,6 +14,7 @@ from hardware.protocol.codes import (
     joints_to_counts,
 )
 from hardware.protocol.frame import (
+    DELIMITER,
     MAX_ENCODED_BYTES,
     Deframer,
     Frame,
@@ -45,6 +46,7 @@ from hardware.protocol.messages import (
 
 __all__ = [
     "COMMANDS",
+    "DELIMITER",
     "MAX_ENCODED_BYTES",
     "NO_JOINT",
     "PROTOCOL_VERSION",
