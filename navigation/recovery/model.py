@@ -10,11 +10,12 @@ counts are
     m(u, v) = exp(P(u, v)) * G_sigma * exp(-mu * L(u, v; pose))
 
 with ``L`` the exact length of the pixel's ray through the nail piece minus the hole
-(``models.raycast``: ``cylinder_interval`` and ``difference_length``), ``mu`` the nail material's
-attenuation less that of the marrow filling the hole and canal, ``P`` a quadratic background
-(log-counts) fitted jointly, and ``G_sigma`` the detector's Gaussian blur (``blur_sigma_px``).
-The residual is taken in square-root counts (Poisson variance stabilised), minimised with
-``scipy.optimize.least_squares`` over pose and background.
+(:mod:`navigation.recovery.projection`, which agrees with the renderer's ``models.raycast``),
+``mu`` the nail material's attenuation less that of the marrow filling the hole and canal, ``P``
+a quadratic background (log-counts) fitted jointly, and ``G_sigma`` the detector's Gaussian blur
+(``blur_sigma_px``).  The residual is taken in square-root counts (Poisson variance
+stabilised), minimised by Levenberg-Marquardt with the exact Jacobian over pose and background
+(:mod:`navigation.recovery.piecefit`).
 
 Initialisation: the fronto-parallel detectors (:func:`navigation.recovery.frontoparallel.
 detect_holes`): the band's width gives the depth, the two hole centres the nail's direction, each
@@ -36,23 +37,19 @@ The shot must be undistorted (or ``distortion`` given, for which the detector st
 from __future__ import annotations
 
 import contextlib
-from dataclasses import dataclass
 
-import cv2
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import least_squares
-from scipy.spatial.transform import Rotation
 
 from models.materials import load_attenuation_table
 from models.nail import NailDesign
-from models.raycast import cylinder_interval, difference_length
 from navigation.calibration.distortion import Distortion
 from navigation.geometry import Axis
 from navigation.recovery.frontoparallel import _undistort, detect_holes, hole_tilt_deg
+from navigation.recovery.piecefit import PieceFit, PieceModel, Roi, fit_piece
 from navigation.recovery.result import HoleEstimate, Recovery, RecoveryRefused, check_shot
 
-__all__ = ["METHOD", "HoleFit", "fit_hole", "recover_model"]
+__all__ = ["METHOD", "fit_hole", "recover_model"]
 
 METHOD = "model"
 ROI_ALONG_MM = 9.0  # ROI half-length along the nail (the tip is 15 mm from the first hole)
@@ -67,18 +64,6 @@ MAX_NAIL_AXIS_SPREAD_DEG = 3.0
 MAX_MOVE_MM = 3.0  # fitted centre from the detected one, across the ray
 
 
-@dataclass(frozen=True)
-class HoleFit:
-    """One hole's fitted pose: ``xray_from_hole`` (4, 4; z the hole axis, x the nail toward
-    proximal), cost (sum of squared sqrt-count residuals), chi and pixel count."""
-
-    xray_from_hole: np.ndarray
-    cost: float
-    chi: float
-    n_px: int
-    background: np.ndarray
-
-
 def _mu_effective(nail: NailDesign) -> float:
     table = load_attenuation_table()
     mu = table.mu_per_mm(nail.material)
@@ -87,126 +72,17 @@ def _mu_effective(nail: NailDesign) -> float:
     return float(mu)
 
 
-class _Roi:
-    """The pixel grid around one hole: bounding box, mask of the oriented rectangle, rays."""
-
-    def __init__(self, values, K, centre_px, along_px, half_along_px, half_across_px):
-        h, w = values.shape
-        across = np.array([-along_px[1], along_px[0]])
-        corners = np.array(
-            [
-                centre_px + a * half_along_px * along_px + b * half_across_px * across
-                for a in (-1, 1)
-                for b in (-1, 1)
-            ]
-        )
-        pad = 4
-        u0, v0 = np.floor(corners.min(0)).astype(int) - pad
-        u1, v1 = np.ceil(corners.max(0)).astype(int) + pad
-        if u0 < 0 or v0 < 0 or u1 >= w or v1 >= h:
-            raise RecoveryRefused("a hole's region of interest leaves the shot")
-        self.box = (v0, v1 + 1, u0, u1 + 1)
-        vv, uu = np.mgrid[v0 : v1 + 1, u0 : u1 + 1].astype(np.float64)
-        rel = np.stack([uu - centre_px[0], vv - centre_px[1]], axis=-1)
-        self.mask = (np.abs(rel @ along_px) <= half_along_px) & (
-            np.abs(rel @ across) <= half_across_px
-        )
-        rays = np.linalg.solve(K, np.stack([uu.ravel(), vv.ravel(), np.ones(uu.size)]))
-        self.dirs = (rays / np.linalg.norm(rays, axis=0)).T  # (N, 3)
-        self.shape = uu.shape
-        scale = max(half_along_px, half_across_px)
-        un, vn = (uu - centre_px[0]) / scale, (vv - centre_px[1]) / scale
-        terms = [
-            un**i * vn**j
-            for i in range(BACKGROUND_DEGREE + 1)
-            for j in range(BACKGROUND_DEGREE + 1 - i)
-        ]
-        self.basis = np.stack([t[self.mask] for t in terms], axis=1)  # (M, n_terms)
-        counts = values[v0 : v1 + 1, u0 : u1 + 1].astype(np.float64)
-        self.sqrt_counts = np.sqrt(np.maximum(counts, 0.0))
-        self.observed = self.sqrt_counts[self.mask]
-        dif = np.diff(self.sqrt_counts, axis=1)[self.mask[:, 1:] & self.mask[:, :-1]]
-        self.noise = float(1.4826 * np.median(np.abs(dif - np.median(dif))) / np.sqrt(2.0))
-
-
-def _transmission(roi: _Roi, xray_from_hole: np.ndarray, nail: NailDesign, hole_r, mu, sigma):
-    """Blurred exp(-mu L) over the ROI's box, for the hole frame ``xray_from_hole``."""
-    R, p = xray_from_hole[:3, :3], xray_from_hole[:3, 3]
-    o = np.broadcast_to(-(R.T @ p), roi.dirs.shape)
-    d = roi.dirs @ R  # rows: R^T d
-    # the nail piece runs along hole x: give cylinder_interval (y, z, x) so x is its axis
-    perm = [1, 2, 0]
-    n_near, n_far = cylinder_interval(o[:, perm], d[:, perm], nail.diameter_mm / 2, SEGMENT_HALF_MM)
-    h_near, h_far = cylinder_interval(o, d, hole_r, nail.diameter_mm)
-    length = difference_length(n_near[None], n_far[None], h_near[None], h_far[None])
-    t = np.exp(-mu * length).reshape(roi.shape).astype(np.float32)
-    if sigma > 0:
-        t = cv2.GaussianBlur(t, (0, 0), sigma)
-    return t.astype(np.float64)[roi.mask]
-
-
-def _pose(x: np.ndarray, base: np.ndarray) -> np.ndarray:
-    out = base.copy()
-    out[:3, :3] = Rotation.from_rotvec(x[3:6] * 1e-2).as_matrix() @ base[:3, :3]
-    out[:3, 3] = base[:3, 3] + x[:3]
-    return out
-
-
 def fit_hole(
-    roi: _Roi,
+    roi: Roi,
     start: np.ndarray,
     nail: NailDesign,
     hole_r: float,
     mu: float,
     sigma: float = BLUR_SIGMA_PX,
-) -> HoleFit:
+) -> PieceFit:
     """Least-squares pose (and background) of one hole's nail piece from ``start`` (4, 4)."""
-
-    n_pose = 6
-    steps = np.full(n_pose, 1e-4)
-    cache: dict[str, np.ndarray] = {}
-
-    def model(x):
-        t = _transmission(roi, _pose(x, start), nail, hole_r, mu, sigma)
-        bg = np.exp(np.clip(roi.basis @ x[n_pose:], -50.0, 50.0))
-        return np.sqrt(bg * t)
-
-    def fun(x):
-        m = model(x)
-        cache["x"], cache["m"] = x.copy(), m
-        return m - roi.observed
-
-    def jac(x):
-        m = cache["m"] if "x" in cache and np.array_equal(cache["x"], x) else model(x)
-        J = np.empty((m.size, x.size))
-        for k in range(n_pose):
-            xk = x.copy()
-            xk[k] += steps[k]
-            J[:, k] = (model(xk) - m) / steps[k]
-        J[:, n_pose:] = 0.5 * m[:, None] * roi.basis  # d sqrt(bg t) / d log-background
-        return J
-
-    # background start: log of the bright (non-nail) pixels' level, constant
-    t0 = _transmission(roi, start, nail, hole_r, mu, sigma)
-    bright = t0 > 0.5
-    level = np.median(roi.observed[bright] ** 2) if np.any(bright) else np.median(roi.observed**2)
-    x0 = np.zeros(n_pose + roi.basis.shape[1])
-    x0[n_pose] = np.log(max(level, 1.0))  # the basis' constant term
-    result = least_squares(
-        fun,
-        x0,
-        jac=jac,
-        method="trf",
-        x_scale=np.r_[0.1, 0.1, 1.0, 0.1, 0.1, 0.1, np.full(roi.basis.shape[1], 0.01)],
-        max_nfev=60,
-        loss="linear",
-    )
-    residual = result.fun
-    rms = float(np.sqrt(np.mean(residual**2)))
-    chi = rms / roi.noise if roi.noise > 0 else np.inf
-    return HoleFit(
-        _pose(result.x, start), float(np.sum(residual**2)), chi, residual.size, result.x[6:]
-    )
+    piece = PieceModel(nail.diameter_mm / 2, SEGMENT_HALF_MM, hole_r, mu, sigma)
+    return fit_piece(roi, start, piece)
 
 
 def _back_project_direction(K_inv, centre_px, step_px, depth):
@@ -312,7 +188,7 @@ def _fit_all(values, K, nail, band, ellipses, initial, sigma):
         ray = ray / np.linalg.norm(ray)
         x_hint = _back_project_direction(K_inv, c_px, along, depth)
         scale = f / depth  # px per mm at the nail
-        roi = _Roi(
+        roi = Roi(
             values,
             K,
             c_px,

@@ -1,0 +1,81 @@
+"""The nail-piece ray lengths against ``models.raycast`` and their pose derivatives against
+central differences; the piece fit's Levenberg-Marquardt on a noise-free synthetic ROI."""
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from models.raycast import cylinder_interval, difference_length
+from navigation.recovery.piecefit import PieceModel, Roi, fit_piece, moved
+from navigation.recovery.projection import piece_lengths
+
+K = np.array([[4452.0, 0.0, 514.5], [0.0, 4452.0, 509.5], [0.0, 0.0, 1.0]])
+R_NAIL, HALF, R_HOLE = 5.5, 20.0, 2.6
+
+
+def _pose() -> np.ndarray:
+    pose = np.eye(4)
+    nominal = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]).T
+    pose[:3, :3] = Rotation.from_rotvec([0.1, -0.15, 0.05]).as_matrix() @ nominal
+    pose[:3, 3] = [3.0, -2.0, 620.0]
+    return pose
+
+
+def _rays(u0=440, u1=620, v0=400, v1=600) -> np.ndarray:
+    uu, vv = np.meshgrid(np.arange(u0, u1), np.arange(v0, v1))
+    rays = np.linalg.solve(K, np.stack([uu.ravel(), vv.ravel(), np.ones(uu.size)]))
+    return np.ascontiguousarray((rays / np.linalg.norm(rays, axis=0)).T)
+
+
+def test_lengths_agree_with_the_renderer_core():
+    pose, dirs = _pose(), _rays()
+    R, p = pose[:3, :3], pose[:3, 3]
+    o = np.broadcast_to(-(R.T @ p), dirs.shape)
+    d = dirs @ R
+    axis_x = [1, 2, 0]  # cylinder_interval's axis is z: give it (y, z, x)
+    n_near, n_far = cylinder_interval(o[:, axis_x], d[:, axis_x], R_NAIL, HALF)
+    h_near, h_far = cylinder_interval(o, d, R_HOLE, 2 * R_NAIL)
+    expected = difference_length(n_near[None], n_far[None], h_near[None], h_far[None])
+    length, _ = piece_lengths(dirs, pose, R_NAIL, HALF, R_HOLE)
+    assert np.count_nonzero(expected) > 5000 and np.count_nonzero(expected == 0) > 1000
+    np.testing.assert_allclose(length, expected, atol=1e-9)
+
+
+def test_pose_derivatives_match_central_differences():
+    pose, dirs = _pose(), _rays()
+    _, jac = piece_lengths(dirs, pose, R_NAIL, HALF, R_HOLE, jacobian=True)
+    eps = 1e-6
+    for k in range(6):
+        e = np.zeros(6)
+        e[k] = eps
+        plus, _ = piece_lengths(dirs, moved(pose, e), R_NAIL, HALF, R_HOLE)
+        minus, _ = piece_lengths(dirs, moved(pose, -e), R_NAIL, HALF, R_HOLE)
+        numeric = (plus - minus) / (2 * eps)
+        # rays within eps of grazing a surface differ; every other ray agrees
+        close = np.abs(numeric - jac[:, k]) < 1e-4 * (1.0 + np.abs(numeric))
+        assert np.count_nonzero(~close) <= 10, k
+
+
+def test_fit_recovers_a_moved_pose_from_a_noise_free_roi():
+    truth = _pose()
+    piece = PieceModel(R_NAIL, HALF, R_HOLE, 0.5, 1.0)
+    centre = K @ truth[:3, 3]
+    centre = centre[:2] / centre[2]
+    along = K @ (truth[:3, 3] + truth[:3, 0]) / (truth[:3, 3] + truth[:3, 0])[2]
+    along = along[:2] - centre
+    along /= np.linalg.norm(along)
+    image = np.full((1024, 1024), 3000.0)
+    scale = K[0, 0] / truth[2, 3]
+    roi = Roi(image, K, centre, along, 9.0 * scale, 7.5 * scale)
+    t, _ = roi.transmission(truth, piece)
+    counts = np.full(roi.shape, 3000.0)
+    counts[roi.mask] = 3000.0 * t
+    box = roi.box
+    image[box[0] : box[1], box[2] : box[3]] = counts
+    roi = Roi(image, K, centre, along, 9.0 * scale, 7.5 * scale)
+    roi.noise = 1.0  # noise-free: the stopping rule in units of a nominal noise
+    start = moved(truth, np.array([0.3, -0.2, 5.0, 0.02, -0.015, 0.01]))
+    fit = fit_piece(roi, start, piece)
+    angle = np.degrees(np.arccos(min(abs(fit.xray_from_hole[:3, 2] @ truth[:3, 2]), 1.0)))
+    assert angle < 0.01
+    assert np.linalg.norm(fit.xray_from_hole[:2, 3] - truth[:2, 3]) < 0.01
+    assert abs(fit.xray_from_hole[2, 3] - truth[2, 3]) < 0.5  # depth: the weak direction
