@@ -29,9 +29,15 @@ class PoseNoiseTrackerSim:
         self.profile = profile
         self.tracker_from_world = np.linalg.inv(world_from_tracker)
         self.rng = rng
+        self._ids: dict[str, list[int]] = {}
 
     def true_leds_mm(self, data: mujoco.MjData, owner: str) -> np.ndarray:
         """(n, 3) the true LED centres of ``owner``'s marker in the tracker frame, mm."""
+        ids = self._ids.get(owner) or self._led_ids(owner)
+        world = mm_from_m(data.geom_xpos[ids])
+        return world @ self.tracker_from_world[:3, :3].T + self.tracker_from_world[:3, 3]
+
+    def _led_ids(self, owner: str) -> list[int]:
         ids = []
         i = 0
         while True:
@@ -42,8 +48,8 @@ class PoseNoiseTrackerSim:
             i += 1
         if not ids:
             raise KeyError(f"no marker on {owner!r} in the scene")
-        world = mm_from_m(data.geom_xpos[ids])
-        return world @ self.tracker_from_world[:3, :3].T + self.tracker_from_world[:3, 3]
+        self._ids[owner] = ids
+        return ids
 
     def measure_leds_mm(self, data: mujoco.MjData, owner: str, n_frames: int = 1) -> np.ndarray:
         """(n, 3) measured LED centres, the mean of ``n_frames`` noisy frames, mm."""

@@ -1,0 +1,44 @@
+"""The twin's C-arm as an ``hardware.interface.XrayImager``: renders a shot of the scene's state."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from hardware.interface import Clock, XrayShot
+from models.carm import XrayExposure
+from models.materials import load_attenuation_table
+from sim.scene import Scene
+from sim.xray.detector import expose
+from sim.xray.render import XrayRenderer
+
+
+class SimXrayImager:
+    """Shots of ``data``'s current state (kinematics must be current) through the scenario's
+    image chain; ``n_shots`` counts the exposures taken (the patient's fluoroscopy dose)."""
+
+    def __init__(
+        self,
+        scene: Scene,
+        data: mujoco.MjData,
+        exposure: XrayExposure,
+        rng: np.random.Generator,
+        clock: Clock,
+    ) -> None:
+        self.scene, self.data, self.exposure = scene, data, exposure
+        self.rng, self.clock = rng, clock
+        self.renderer = XrayRenderer(
+            scene.parts.carm, load_attenuation_table(), distortion=exposure.distortion
+        )
+        self.n_shots = 0
+
+    def acquire(self) -> XrayShot:
+        integrals = self.renderer.line_integrals(self.scene.model, self.data)
+        image = expose(integrals, self.scene.parts.carm, self.exposure, self.rng)
+        self.n_shots += 1
+        return XrayShot(
+            image=image,
+            timestamp_s=self.clock.now_s(),
+            exposure={"photons_per_pixel": float(self.exposure.photons_per_pixel)},
+            source="sim",
+        )
