@@ -1,0 +1,317 @@
+"""The guidance controller: an explicit state machine run once per tracker frame.
+
+States (``State``)::
+
+    imaging -> (shot, recovery) -> target_set -> aiming <-> aimed <-> drill_aligned
+       |                                          |  ^
+       +-> reposition (the aid asks the C-arm     v  |
+       |   to turn; ``resume_imaging``)          lost (a marker missing or stale, a robot fault)
+       +-> refused (recovery or IK said no)      done (every hole drilled; ``next_hole``)
+
+Imaging averages ``bone_marker_from_carm_marker`` over a static phase, then takes one shot and
+turns the recovered axes into the bone-marker frame (:mod:`navigation.guidance.targets`).
+Aiming averages ``robot_marker_from_bone_marker`` over a static phase (restarted when the leg or
+the robot base moves), puts the target axis into ``robot_base`` through the registration
+``robot_marker_from_robot_base``, solves the IK and commands the robot.  The laser is on only
+while the reported joints put the beam on the current target within tolerance, the robot is
+fault-free, and both markers are fresh (younger than ``max_age_s``): any failure
+turns it off in that same cycle.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+
+from hardware.interface import DeviceError, Devices, RobotState, TrackerFrame, XrayShot
+from models.robot import LaserRobot
+from navigation.geometry import Axis, invert
+from navigation.guidance.pose_window import StaticWindow
+from navigation.guidance.targets import HoleTarget, targets_from_recovery
+from navigation.kinematics import UnreachableError, beam_axis, beam_residual, inverse_kinematics
+from navigation.recovery import Recovery
+
+Recoverer = Callable[[XrayShot], Recovery]
+
+
+class State(StrEnum):
+    IMAGING = "imaging"
+    REPOSITION = "reposition"
+    TARGET_SET = "target_set"
+    AIMING = "aiming"
+    AIMED = "aimed"
+    DRILL_ALIGNED = "drill_aligned"
+    LOST = "lost"
+    REFUSED = "refused"
+    DONE = "done"
+
+
+@dataclass(frozen=True)
+class GuidanceSettings:
+    """Tolerances and phase lengths of the controller (mm, rad, s, frames)."""
+
+    max_age_s: float = 0.1
+    imaging_frames: int = 30
+    aim_frames: int = 30
+    window_frames: int = 240
+    motion_mm: float = 1.0
+    motion_rad: float = np.radians(0.5)
+    aim_tolerance_mm: float = 0.05
+    aim_tolerance_rad: float = np.radians(0.02)
+    retarget_mm: float = 0.005
+    retarget_rad: float = np.radians(0.002)
+    max_shots: int = 4
+    probe_depth_mm: float = 600.0  # where a C-arm move is measured, along the central ray
+
+
+@dataclass(frozen=True)
+class ImagingSetup:
+    """What calibration gives imaging: ``K`` (3, 3) px, the distortion, the fixed
+    ``carm_marker_from_xray`` (4, 4, mm) and the detector size (width, height) px."""
+
+    K: np.ndarray
+    distortion: object
+    carm_marker_from_xray: np.ndarray
+    size_px: tuple[int, int]
+
+
+@dataclass(frozen=True)
+class Cycle:
+    """One controller cycle: when, the state after it, the laser, why (if not guiding), the hole,
+    the beam's residual against its target at the hole (rad, mm) and the compute time (ms)."""
+
+    time_s: float
+    state: State
+    laser_on: bool
+    reason: str = ""
+    hole: str = ""
+    beam_angle_rad: float = float("nan")
+    beam_distance_mm: float = float("nan")
+    compute_ms: float = 0.0
+
+
+@dataclass
+class _Log:
+    cycles: list[Cycle] = field(default_factory=list)
+    transitions: list[tuple[float, State, str]] = field(default_factory=list)
+
+
+class GuidanceController:
+    """Drives ``devices`` (any backend of ``hardware.interface``) to aim the laser at each hole."""
+
+    def __init__(
+        self,
+        devices: Devices,
+        robot: LaserRobot,
+        robot_marker_from_robot_base: np.ndarray,
+        imaging: ImagingSetup,
+        recover: Recoverer,
+        settings: GuidanceSettings | None = None,
+    ) -> None:
+        self.devices, self.robot_model, self.imaging = devices, robot, imaging
+        self.robot_base_from_robot_marker = invert(robot_marker_from_robot_base)
+        self.recover = recover
+        self.settings = s = settings or GuidanceSettings()
+        probe_xray = np.array([0.0, 0.0, s.probe_depth_mm, 1.0])
+        probe = (imaging.carm_marker_from_xray @ probe_xray)[:3]
+        self._carm_window = StaticWindow(s.window_frames, s.motion_mm, s.motion_rad, probe)
+        self._aim_window: StaticWindow | None = None
+        self.state = State.IMAGING
+        self.reason = ""
+        self.recoveries: list[Recovery] = []
+        self.targets: tuple[HoleTarget, ...] = ()
+        self.hole_index = 0
+        self.shots = 0
+        self.log = _Log()
+        self._laser_state = False
+
+    # -- public ------------------------------------------------------------------------------
+
+    @property
+    def target(self) -> HoleTarget | None:
+        return self.targets[self.hole_index] if self.hole_index < len(self.targets) else None
+
+    def step(self) -> Cycle:
+        """One cycle at tracker rate."""
+        start = time.perf_counter()
+        handler = {
+            State.IMAGING: self._imaging,
+            State.TARGET_SET: self._target_set,
+            State.AIMING: self._aiming,
+            State.AIMED: self._aiming,
+            State.DRILL_ALIGNED: self._aiming,
+            State.LOST: self._aiming,
+        }.get(self.state, self._idle)
+        residual = handler()
+        cycle = Cycle(
+            time_s=self.devices.clock.now_s(),
+            state=self.state,
+            laser_on=self._laser_on,
+            reason=self.reason,
+            hole=self.target.name if self.target else "",
+            beam_angle_rad=residual[0],
+            beam_distance_mm=residual[1],
+            compute_ms=1e3 * (time.perf_counter() - start),
+        )
+        self.log.cycles.append(cycle)
+        return cycle
+
+    def resume_imaging(self) -> None:
+        """The C-arm was turned as the aid asked: image again."""
+        if self.state is State.REPOSITION:
+            self._carm_window.clear()
+            self._go(State.IMAGING)
+
+    def next_hole(self) -> None:
+        """The current hole is drilled: aim at the next one, or finish."""
+        self._laser(False)
+        self.hole_index += 1
+        self._go(State.TARGET_SET if self.target else State.DONE)
+
+    def abort(self, reason: str) -> None:
+        """Stop guiding (laser off) for a reason outside the controller (e.g. a timeout)."""
+        self._laser(False)
+        self._go(State.REFUSED, reason)
+
+    # -- states ------------------------------------------------------------------------------
+
+    def _idle(self) -> tuple[float, float]:
+        self._laser(False)
+        return (np.nan, np.nan)
+
+    def _imaging(self) -> tuple[float, float]:
+        self._laser(False)
+        frame = self.devices.tracker.poll()
+        reason = self._stale(frame, ("bone", "carm"))
+        if reason:
+            self._carm_window.clear()
+            self.reason = reason
+            return (np.nan, np.nan)
+        self.reason = ""
+        self._carm_window.add(invert(frame.poses["bone"]) @ frame.poses["carm"])
+        if len(self._carm_window) < self.settings.imaging_frames:
+            return (np.nan, np.nan)
+        shot = self.devices.imager.acquire()
+        self.shots += 1
+        recovery = self.recover(shot)
+        self.recoveries.append(recovery)
+        if not recovery.ok:
+            wants_aid = "aid_score" in recovery.quality and self.shots < self.settings.max_shots
+            self._go(State.REPOSITION if wants_aid else State.REFUSED, recovery.reason or "")
+            return (np.nan, np.nan)
+        pose = self._carm_window.mean() @ self.imaging.carm_marker_from_xray
+        self.targets = targets_from_recovery(recovery, pose)
+        self._go(State.TARGET_SET)
+        return (np.nan, np.nan)
+
+    def _target_set(self) -> tuple[float, float]:
+        self._laser(False)
+        target = self.target
+        assert target is not None
+        s = self.settings
+        self._aim_window = StaticWindow(
+            s.window_frames, s.motion_mm, s.motion_rad, target.axis_bone_marker.point_mm
+        )
+        self._go(State.AIMING)
+        return self._aiming()
+
+    def _aiming(self) -> tuple[float, float]:
+        frame = self.devices.tracker.poll()
+        try:
+            state = self.devices.robot.state()
+        except DeviceError as exc:
+            return self._lose(f"robot: {exc}")
+        reason = self._stale(frame, ("bone", "robot")) or self._fault(state)
+        if reason:
+            return self._lose(reason)
+        window = self._aim_window
+        assert window is not None and self.target is not None
+        window.add(invert(frame.poses["robot"]) @ frame.poses["bone"])
+        if len(window) < self.settings.aim_frames:
+            self._laser(False)
+            self._go(State.AIMING, "averaging tracker frames")
+            return (np.nan, np.nan)
+        robot_base_from_bone = self.robot_base_from_robot_marker @ window.mean()
+        goal = self.target.axis_bone_marker.transformed(robot_base_from_bone)
+        try:
+            joints = inverse_kinematics(self.robot_model, goal)
+        except UnreachableError as exc:
+            self._laser(False)
+            self._go(State.REFUSED, f"hole {self.target.name}: {exc}")
+            return (np.nan, np.nan)
+        self._command(joints, state)
+        return self._light(state, goal)
+
+    # -- helpers -----------------------------------------------------------------------------
+
+    def _light(self, state: RobotState, goal: Axis) -> tuple[float, float]:
+        """Laser on only while the measured beam lies on the goal; the state follows."""
+        s = self.settings
+        residual = beam_residual(beam_axis(self.robot_model, state.joints), goal)
+        # the encoders' beam is what counts: small refinements of the goal keep the laser on
+        on_target = (
+            residual.angle_rad <= s.aim_tolerance_rad
+            and residual.point_distance_mm <= s.aim_tolerance_mm
+        )
+        self._laser(on_target)
+        if not on_target:
+            self._go(State.AIMING, "robot moving onto the target")
+        elif self.devices.sensor.read().hit:
+            self._go(State.DRILL_ALIGNED)
+        else:
+            self._go(State.AIMED)
+        return (residual.angle_rad, residual.point_distance_mm)
+
+    def _command(self, joints: tuple[float, ...], state: RobotState) -> None:
+        s = self.settings
+        if state.target is not None:
+            d = np.abs(np.subtract(joints, state.target))
+            if d[:2].max() <= s.retarget_mm and d[2:].max() <= s.retarget_rad:
+                return
+        self.devices.robot.move_to(tuple(float(v) for v in joints))
+
+    def _stale(self, frame: TrackerFrame, needed: tuple[str, ...]) -> str:
+        for name in needed:
+            if name not in frame.poses:
+                why = frame.missing.get(name, "not in the frame")
+                return f"{name} marker not tracked: {why}"
+        age = self.devices.clock.now_s() - frame.timestamp_s
+        if age > self.settings.max_age_s:
+            limit_ms = 1e3 * self.settings.max_age_s
+            return f"tracker frame {1e3 * age:.0f} ms old (limit {limit_ms:.0f} ms)"
+        return ""
+
+    @staticmethod
+    def _fault(state: RobotState) -> str:
+        return "" if state.ok else f"robot fault {state.fault}: {state.fault_detail}".rstrip(": ")
+
+    def _lose(self, reason: str) -> tuple[float, float]:
+        self._laser(False)
+        if self._aim_window is not None:
+            self._aim_window.clear()
+        self._go(State.LOST, reason)
+        return (np.nan, np.nan)
+
+    @property
+    def _laser_on(self) -> bool:
+        return self._laser_state
+
+    def _laser(self, on: bool) -> None:
+        if on == self._laser_on:
+            return
+        try:
+            self.devices.robot.set_laser(on)
+            self._laser_state = on
+        except DeviceError as exc:
+            self._laser_state = False
+            if on:
+                self._go(State.LOST, f"laser refused: {exc}")
+
+    def _go(self, state: State, reason: str = "") -> None:
+        if state is not self.state or reason != self.reason:
+            self.log.transitions.append((self.devices.clock.now_s(), state, reason))
+        self.state, self.reason = state, reason
