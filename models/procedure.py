@@ -25,7 +25,7 @@ class Surgeon:
     axis held.  ``start_tilt_deg`` is how far off the beam the drill starts.
     """
 
-    tip_error_mm: float = param(0.3, unit="mm", lo=0.0, hi=5.0, doc="tip placement error, sd")
+    tip_error_mm: float = param(0.15, unit="mm", lo=0.0, hi=5.0, doc="tip placement error, sd")
     tremor_mm: float = param(0.15, unit="mm", lo=0.0, hi=5.0, doc="hand tremor at the rear, sd")
     pivot_gain: float = param(0.35, lo=0.01, hi=1.0, doc="share of the gap closed per reaction")
     reaction_s: float = param(0.1, unit="s", lo=0.01, hi=2.0, doc="time between corrections")

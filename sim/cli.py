@@ -12,7 +12,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede im
 from models.config import ConfigError
 from models.scenario import load_scenario
 
-BENCH_NAMES = ("drr", "tracking", "calibration")
+BENCH_NAMES = ("drr", "tracking", "calibration", "recovery")
+METHODS = ("model", "frontoparallel", "toolcurve", "oracle")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -38,6 +39,28 @@ def _parser() -> argparse.ArgumentParser:
     calibrate.add_argument("--scenario", type=Path, help="scenario TOML (default: the default)")
     calibrate.add_argument("--out", type=Path, default=Path("runs/calibration"), help="output dir")
     calibrate.set_defaults(func=_calibrate)
+
+    run = sub.add_parser("run", help="one closed-loop procedure: image, guide, drill, score")
+    run.add_argument("--scenario", type=Path, help="scenario TOML (default: the default)")
+    run.add_argument("--out", type=Path, default=Path("runs/default"), help="output dir")
+    run.add_argument("--seed", type=int, help="seed (default: the scenario's)")
+    run.add_argument(
+        "--method",
+        choices=METHODS,
+        default="model",
+        help="hole-axis recovery ('oracle': the twin's truth, to isolate guidance error)",
+    )
+    run.add_argument("--rerun", action="store_true", help="also write DIR/run.rrd")
+    run.add_argument("--robot", default="sim", help="sim | serial:URL")
+    run.add_argument("--tracker", default="sim", help="sim | camera:INDEX")
+    run.add_argument("--carm", default="sim", help="sim | video:INDEX | dicom:DIR")
+    run.set_defaults(func=_run)
+
+    register = sub.add_parser("register-robot", help="hand-eye registration of the robot marker")
+    register.add_argument("--scenario", type=Path, help="scenario TOML (default: the default)")
+    register.add_argument("--out", type=Path, default=Path("runs/registration"), help="output dir")
+    register.add_argument("--seed", type=int, default=0, help="seed of the poses and noise")
+    register.set_defaults(func=_register)
 
     bench = sub.add_parser("bench", help="timing benchmarks (medians), optionally as JSON")
     bench.add_argument("which", nargs="?", default="all", choices=[*BENCH_NAMES, "all"])
@@ -78,6 +101,41 @@ def _calibrate(args: argparse.Namespace) -> int:
         f"{scores['carm_marker_from_xray_error_deg']:.4f} deg"
     )
     print(f"wrote {path}")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from sim.experiments.reports import write_json
+    from sim.procedure.summary import hole_table
+    from sim.procedure.trial import run_trial
+
+    for flag in ("robot", "tracker", "carm"):
+        if getattr(args, flag) != "sim":
+            print(
+                f"distalnav run: --{flag} {getattr(args, flag)}: not available yet", file=sys.stderr
+            )
+            return 2
+    overrides = {} if args.seed is None else {"seed": args.seed}
+    scenario = load_scenario(args.scenario, **overrides)
+    result = run_trial(scenario, args.method)
+    path = write_json(args.out / "report.json", result.report)
+    print(hole_table(result.report))
+    print(f"wrote {path}")
+    if args.rerun:
+        from sim.recording import record_trial
+
+        print(f"wrote {record_trial(result, args.out / 'run.rrd')}")
+    return 0
+
+
+def _register(args: argparse.Namespace) -> int:
+    from sim.experiments.hand_eye import register_robot
+
+    report = register_robot(load_scenario(args.scenario), seed=args.seed, out=args.out)
+    for key, value in report.items():
+        if isinstance(value, float):
+            print(f"{key}: {value:.4g}")
+    print(f"wrote {args.out / 'robot_registration.json'}")
     return 0
 
 

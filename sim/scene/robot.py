@@ -35,6 +35,9 @@ from sim.scene.shapes import (
 from sim.units import m_from_mm
 
 ARC_PIECES = 8
+# the carriage and column stand to the side (-x) of the beam, so nothing of the robot is in front
+# of the emitter at any arc angle (the rail ends at about 0.55 of its radius, 165 mm, to the side)
+COLUMN_X_MM = -200.0
 EE_MARKER_OWNER = "ee"
 """Owner of the temporary end-effector marker: body ``ee_marker``, LEDs ``ee_marker/led_<i>``."""
 # laser frame in the arc frame: beam (+z) along the arc frame's +y.
@@ -97,7 +100,7 @@ def add_robot(
         link1,
         "robot/carriage",
         GEOM.mjGEOM_BOX,
-        translation([0, rcm[1] - 250.0, 15.0]),
+        translation([COLUMN_X_MM, rcm[1] - 250.0, 15.0]),
         [60.0, 60.0, 15.0],
         "aluminium",
         mass=mass,
@@ -107,8 +110,8 @@ def add_robot(
     add_segment(
         link2,
         "robot/column",
-        [0, rcm[1] - 250.0, 30.0],
-        [0, rcm[1] - 250.0, rcm[2]],
+        [COLUMN_X_MM, rcm[1] - 250.0, 30.0],
+        [COLUMN_X_MM, rcm[1] - 250.0, rcm[2]],
         25.0,
         "aluminium",
         mass=mass,
@@ -118,8 +121,8 @@ def add_robot(
     add_segment(
         link3,
         "robot/tilt_arm",
-        [0, -250.0, 0],
-        [0, -robot.emitter_standoff_mm, 0],
+        [COLUMN_X_MM, -250.0, 0],
+        _arc_rail_points(robot)[0],
         15.0,
         "aluminium",
         mass=mass,
@@ -192,11 +195,15 @@ def _joint(spec, body, name: str, kind, axis, limits, robot: LaserRobot) -> None
     act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
 
 
-def _add_arc_rail(body, robot: LaserRobot) -> None:
-    """The curved rail the emitter rides on, around the remote centre (visual)."""
+def _arc_rail_points(robot: LaserRobot) -> np.ndarray:
+    """(ARC_PIECES + 1, 3) points of the rail in the tilt link's frame, mm, behind the emitter."""
     lo, hi = robot.joint_limits()["j4_arc"]
     angles = np.linspace(lo, hi, ARC_PIECES + 1) - np.pi / 2
     r = robot.emitter_standoff_mm + 30.0
-    pts = r * np.column_stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)])
-    for i, (p0, p1) in enumerate(pairwise(pts)):
+    return r * np.column_stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)])
+
+
+def _add_arc_rail(body, robot: LaserRobot) -> None:
+    """The curved rail the emitter rides on, around the remote centre (visual)."""
+    for i, (p0, p1) in enumerate(pairwise(_arc_rail_points(robot))):
         add_segment(body, f"robot/arc_rail_{i}", p0, p1, 8.0, "aluminium", kind=GEOM.mjGEOM_CAPSULE)

@@ -1,0 +1,1 @@
+"""One closed-loop procedure in the twin: set-up, imaging, guidance, the surgeon, scoring."""

@@ -1,0 +1,96 @@
+"""What a run needs before the patient: the C-arm calibration and the robot's registration.
+
+Both are done once per set-up, so a process keeps them (keyed by what they depend on) for the
+next trial of a sweep.  The registration is the hand-eye calibration of
+``sim.experiments.hand_eye`` (a temporary marker on the emitter moved through 12 poses).  With
+the ``calibration`` error source off, navigation is given the twin's exact ``K``, no distortion
+(the image chain then has none) and the true ``carm_marker_from_xray``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from models.scenario import Scenario
+from navigation.calibration.distortion import Distortion
+from navigation.calibration.hand_eye import nominal_robot_marker_from_robot_base
+from navigation.calibration.procedure import calibrate_from_plate_shots
+from navigation.geometry import invert
+from navigation.guidance import ImagingSetup
+from sim.experiments.calibration import PlateProtocol, take_plate_shots
+from sim.experiments.calibration import score as score_calibration
+from sim.experiments.hand_eye import run_hand_eye
+from sim.procedure.twin import Twin
+from sim.scene import build_scene, names
+from sim.xray.render import world_from_xray
+
+_CALIBRATIONS: dict[tuple, tuple[ImagingSetup, dict]] = {}
+_REGISTRATIONS: dict[tuple, tuple[np.ndarray, dict]] = {}
+
+
+@dataclass(frozen=True)
+class RunSetup:
+    imaging: ImagingSetup
+    robot_marker_from_robot_base: np.ndarray
+    calibration_scores: dict
+    registration_scores: dict
+
+
+def true_imaging(twin: Twin) -> ImagingSetup:
+    """The exact calibration of the twin's C-arm (for the ``calibration`` switch off)."""
+    carm = twin.scene.parts.carm
+    carm_marker_from_xray = invert(twin.world_from(names.marker_body("carm"))) @ world_from_xray(
+        twin.model, twin.data
+    )
+    size = (carm.image_size_px, carm.image_size_px)
+    return ImagingSetup(carm.intrinsics(), Distortion(), carm_marker_from_xray, size)
+
+
+def calibrate(
+    scenario: Scenario, protocol: PlateProtocol | None = None
+) -> tuple[ImagingSetup, dict]:
+    """Seed 000's calibration of the scenario's C-arm (kept for the process), and its scores."""
+    key = (scenario.carm, scenario.xray, scenario.tracker, scenario.plate, scenario.seed)
+    if key not in _CALIBRATIONS:
+        scene = build_scene(scenario)
+        rng = np.random.default_rng([scenario.seed, 1])
+        shots, truth = take_plate_shots(scene, protocol or PlateProtocol(), rng)
+        result = calibrate_from_plate_shots(shots, scene.parts.plate)
+        setup = ImagingSetup(
+            result.calibration.K,
+            result.calibration.distortion,
+            result.carm_marker.carm_marker_from_xray,
+            shots[0].image.shape[::-1],
+        )
+        scores = score_calibration(result, truth, scene)
+        scores["reprojection_rms_px"] = result.calibration.reprojection_rms_px
+        _CALIBRATIONS[key] = (setup, scores)
+    return _CALIBRATIONS[key]
+
+
+def register(scenario: Scenario) -> tuple[np.ndarray, dict]:
+    """The hand-eye registration of the robot marker (kept for the process), and its scores."""
+    key = (scenario.robot, scenario.tracker, scenario.seed)
+    if key not in _REGISTRATIONS:
+        result, scores = run_hand_eye(scenario, seed=scenario.seed)
+        _REGISTRATIONS[key] = (result.robot_marker_from_robot_base, scores)
+    return _REGISTRATIONS[key]
+
+
+def prepare(twin: Twin) -> RunSetup:
+    """Calibration and registration for ``twin``'s scenario.
+
+    With the ``robot`` error source off the marker is mounted as designed (the twin zeroes the
+    mounting error) and navigation is given that design."""
+    if twin.scenario.errors.calibration:
+        imaging, cal_scores = calibrate(twin.scenario)
+    else:
+        imaging, cal_scores = true_imaging(twin), {"exact": True}
+    if twin.scenario.errors.robot:
+        registration, reg_scores = register(twin.scenario)
+    else:
+        registration = nominal_robot_marker_from_robot_base(twin.scene.parts.robot)
+        reg_scores = {"exact": True}
+    return RunSetup(imaging, registration, cal_scores, reg_scores)

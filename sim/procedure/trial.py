@@ -1,0 +1,217 @@
+"""One closed-loop trial in the twin: calibrate, image, guide, drill, score -> ``report.json``.
+
+The guidance controller (``navigation.guidance``) drives the twin's devices at tracker rate; the
+twin plays the people: the technician who turns the C-arm when the positioning aid asks, the
+events after imaging (the leg moves, a marker is covered) and the surgeon who drills.  Ground
+truth is read only here, to score.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hardware.interface import XrayShot
+from models.scenario import Scenario
+from navigation.geometry import Axis
+from navigation.guidance import GuidanceController, GuidanceSettings, State, make_recoverer
+from navigation.recovery import Recovery, positioning_aid
+from sim.procedure.oracle import METHOD as ORACLE
+from sim.procedure.oracle import oracle_recoverer
+from sim.procedure.scoring import HoleScore, score_hole
+from sim.procedure.setup import RunSetup, prepare
+from sim.procedure.surgeon import Drilled, SimSurgeon
+from sim.procedure.twin import Twin
+
+MAX_SIM_S = 120.0
+GUIDANCE_TIMEOUT_S = 5.0
+GUIDING = (State.AIMED, State.DRILL_ALIGNED)
+
+
+@dataclass
+class TrialResult:
+    """The report and what a recording or a test may look at afterwards."""
+
+    report: dict
+    twin: Twin
+    controller: GuidanceController
+    setup: RunSetup
+    shots: list[tuple[XrayShot, Recovery]] = field(default_factory=list)
+    drilled: dict[str, Drilled] = field(default_factory=dict)
+    scores: dict[str, HoleScore] = field(default_factory=dict)
+
+
+def _timed_recoverer(recover, shots: list, timings: list):
+    def run(shot: XrayShot) -> Recovery:
+        start = time.perf_counter()
+        recovery = recover(shot)
+        timings.append(1e3 * (time.perf_counter() - start))
+        shots.append((shot, recovery))
+        return recovery
+
+    return run
+
+
+def run_trial(
+    scenario: Scenario,
+    method: str = "model",
+    *,
+    seed: int | None = None,
+    tool_curve=None,
+    settings: GuidanceSettings | None = None,
+    twin: Twin | None = None,
+) -> TrialResult:
+    """Run the procedure of ``scenario`` with recovery ``method``; never raises for a refusal."""
+    start = time.perf_counter()
+    twin = twin or Twin(scenario, seed)
+    t_setup = time.perf_counter()
+    setup = prepare(twin)
+    setup_ms = 1e3 * (time.perf_counter() - t_setup)
+    shots: list = []
+    recovery_ms: list[float] = []
+    nail = twin.scene.parts.nail
+    if method == ORACLE:
+        recover = oracle_recoverer(twin)
+    else:
+        recover = make_recoverer(method, setup.imaging, nail, tool_curve=tool_curve)
+    controller = GuidanceController(
+        twin.devices,
+        twin.scene.parts.robot,
+        setup.robot_marker_from_robot_base,
+        setup.imaging,
+        _timed_recoverer(recover, shots, recovery_ms),
+        settings,
+    )
+    surgeon = SimSurgeon(
+        twin.model,
+        twin.data,
+        twin.scenario.surgeon,
+        twin.scene.parts.drill,
+        twin.devices.sensor,
+        twin.rng_surgeon,
+    )
+    surgeon.park()
+    result = TrialResult({}, twin, controller, setup, shots)
+    with twin.robot:
+        _loop(twin, controller, surgeon, result)
+    result.report = _report(result, method, recovery_ms, setup_ms, start)
+    return result
+
+
+def _loop(twin: Twin, controller: GuidanceController, surgeon: SimSurgeon, result) -> None:
+    events_done = False
+    last_good = 0.0
+    failed: dict[str, str] = {}
+    result.report["failed_holes"] = failed
+    while twin.data.time < MAX_SIM_S:
+        controller.step()
+        now = twin.clock.now_s()
+        state = controller.state
+        if state in (State.REFUSED, State.DONE):
+            return
+        if state is State.REPOSITION:
+            aid = positioning_aid(controller.recoveries[-1])
+            twin.turn_carm(aid.angular_deg, aid.orbital_deg)
+            controller.resume_imaging()
+        if controller.targets and not events_done:
+            twin.park_carm()
+            _apply_events(twin)
+            events_done = True
+            last_good = now
+        if state in GUIDING:
+            last_good = now
+            hole = controller.target.name
+            drilled = surgeon.react(now)
+            if drilled is not None:
+                result.drilled[hole] = drilled
+                controller.next_hole()
+                last_good = now
+            elif surgeon.timed_out(now):
+                failed[hole] = "the surgeon could not bring the sensor onto the beam"
+                surgeon.park()
+                controller.next_hole()
+        elif controller.targets and now - last_good > GUIDANCE_TIMEOUT_S:
+            controller.abort(f"no valid guidance for {GUIDANCE_TIMEOUT_S:g} s: {controller.reason}")
+            return
+        twin.advance(twin.period_s)
+    controller.abort(f"the procedure did not finish within {MAX_SIM_S:g} s of simulated time")
+
+
+def _apply_events(twin: Twin) -> None:
+    events = twin.scenario.events
+    if any(events.leg_shift_mm) or any(events.leg_rotation_deg):
+        twin.move_leg(events.leg_shift_mm, events.leg_rotation_deg)
+    twin.tracker.hidden.update(events.occlude_after_imaging)
+
+
+def _report(result: TrialResult, method: str, recovery_ms, setup_ms: float, start: float) -> dict:
+    twin, controller = result.twin, result.controller
+    nail, drill = twin.scene.parts.nail, twin.scene.parts.drill
+    truths = twin.hole_axes_world()
+    holes = []
+    for hole in nail.holes:
+        done = result.drilled.get(hole.name)
+        score = score_hole(
+            twin.model,
+            twin.data,
+            Axis(*truths[hole.name]),
+            done.beam_axis if done else None,
+            done.drill_axis if done else None,
+            hole_radius_mm=hole.diameter_mm / 2,
+            bit_radius_mm=drill.bit_diameter_mm / 2,
+            nail_diameter_mm=nail.diameter_mm,
+        )
+        result.scores[hole.name] = score
+        holes.append(
+            {
+                "name": hole.name,
+                "angular_error_deg": _num(score.angular_error_deg),
+                "entry_error_mm": _num(score.entry_error_mm),
+                "exit_error_mm": _num(score.exit_error_mm),
+                "sensor_hit": done is not None,
+                "drill_passes": bool(done is not None and score.drill_passes),
+                "clearance_mm": _num(score.clearance_mm),
+                "align_s": _num(done.align_s) if done else None,
+            }
+        )
+    guided = controller.state is State.DONE and len(result.drilled) == len(nail.holes)
+    reason = None
+    if not guided:
+        failed = result.report.get("failed_holes", {})
+        reason = controller.reason or "; ".join(f"{k}: {v}" for k, v in failed.items()) or None
+    cycles = [c.compute_ms for c in controller.log.cycles if c.state in (*GUIDING, State.AIMING)]
+    return {
+        "status": "guided" if guided else "refused",
+        "refusal_reason": reason,
+        "method": method,
+        "seed": twin.scenario.seed,
+        "scenario": twin.scenario.name,
+        "fluoro_shots": twin.devices.imager.n_shots,
+        "holes": holes,
+        "recovery": [
+            {"status": r.status, "reason": r.reason, **{k: _num(v) for k, v in r.quality.items()}}
+            for _, r in result.shots
+        ],
+        "calibration": {k: v for k, v in result.setup.calibration_scores.items() if _plain(v)},
+        "registration": result.setup.registration_scores,
+        "sim_time_s": float(twin.data.time),
+        "timings_ms": {
+            "setup": setup_ms,
+            "recovery_per_shot": [float(v) for v in recovery_ms],
+            "cycle_median": float(np.median(cycles)) if cycles else None,
+            "cycle_max": float(np.max(cycles)) if cycles else None,
+            "total": 1e3 * (time.perf_counter() - start),
+        },
+    }
+
+
+def _num(value) -> float | None:
+    value = float(value)
+    return None if math.isnan(value) or math.isinf(value) else value
+
+
+def _plain(value) -> bool:
+    return isinstance(value, int | float | str | bool | dict)
