@@ -4,7 +4,8 @@ from __future__ import annotations
 
 
 def _fmt(value, spec: str) -> str:
-    return "-" if value is None else format(value, spec)
+    width = int(spec.split(".")[0])
+    return f"{'-':>{width}}" if value is None else format(value, spec)
 
 
 def hole_table(report: dict) -> str:

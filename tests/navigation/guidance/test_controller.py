@@ -1,0 +1,134 @@
+"""The guidance controller against exact fake devices: aims where the chain of frames says, and
+turns the laser off in the cycle a condition fails."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from models import catalogue
+from navigation.geometry import Axis, angle_between, invert, make_transform, point_to_axis_distance
+from navigation.guidance import GuidanceController, GuidanceSettings, ImagingSetup, State
+from navigation.kinematics import beam_axis, inverse_kinematics
+from navigation.recovery import HoleEstimate, Recovery
+
+from .fakes import fake_devices
+
+ROBOT = catalogue.load_part("robots", "bartlab_4dof")
+PERIOD_S = 1 / 60
+SETTINGS = GuidanceSettings(imaging_frames=5, aim_frames=5)
+
+
+def _pose(rotvec_deg, t_mm):
+    return make_transform(Rotation.from_rotvec(rotvec_deg, degrees=True).as_matrix(), t_mm)
+
+
+TRACKER_FROM_ROBOT = _pose([90, 10, 0], [100, 300, 1500])
+ROBOT_MARKER_FROM_BASE = _pose([2, -1, 1], [-120, -120, -10])
+TRACKER_FROM_BONE = _pose([-80, 5, 20], [150, 700, 1300])
+TRACKER_FROM_CARM = _pose([0, 90, 0], [-300, 500, 1400])
+CARM_FROM_XRAY = _pose([0, 0, 180], [0, 100, -900])
+
+
+def _world(goal_base: Axis):
+    """Devices and the recovery that put ``goal_base`` (robot_base) in front of the controller."""
+    tracker_from_base = TRACKER_FROM_ROBOT @ ROBOT_MARKER_FROM_BASE
+    axis_tracker = goal_base.transformed(tracker_from_base)
+    axis_xray = axis_tracker.transformed(invert(TRACKER_FROM_CARM @ CARM_FROM_XRAY))
+    poses = {"robot": TRACKER_FROM_ROBOT, "bone": TRACKER_FROM_BONE, "carm": TRACKER_FROM_CARM}
+    devices = fake_devices(poses)
+    imaging = ImagingSetup(np.eye(3), None, CARM_FROM_XRAY, (8, 8))
+    hole = HoleEstimate("distal_1", axis_xray, {})
+
+    def recover(shot):
+        return Recovery("model", "ok", (hole,))
+
+    controller = GuidanceController(
+        devices, ROBOT, ROBOT_MARKER_FROM_BASE, imaging, recover, SETTINGS
+    )
+    return devices, controller
+
+
+def _run(devices, controller, cycles: int):
+    for _ in range(cycles):
+        controller.step()
+        devices.clock.t += PERIOD_S
+
+
+GOAL = Axis([15.0, 600.0, 320.0], [0.05, 1.0, -0.04])
+
+
+def test_aims_the_beam_on_the_hole_and_lights_the_laser():
+    devices, controller = _world(GOAL)
+    _run(devices, controller, 20)
+    assert controller.state is State.AIMED
+    assert devices.robot.laser_on
+    beam = beam_axis(ROBOT, devices.robot.joints)
+    assert angle_between(beam, GOAL) < 1e-9
+    assert point_to_axis_distance(GOAL.point_mm, beam) < 1e-6
+    np.testing.assert_allclose(devices.robot.target, inverse_kinematics(ROBOT, GOAL), atol=1e-9)
+
+
+def test_sensor_hit_is_drill_aligned_and_next_hole_finishes():
+    devices, controller = _world(GOAL)
+    _run(devices, controller, 20)
+    devices.sensor.hit = True
+    _run(devices, controller, 1)
+    assert controller.state is State.DRILL_ALIGNED
+    controller.next_hole()
+    assert controller.state is State.DONE and not devices.robot.laser_on
+
+
+@pytest.mark.parametrize(
+    ("breakage", "reason"),
+    [
+        (lambda d: d.tracker.hidden.add("bone"), "bone marker not tracked"),
+        (lambda d: d.tracker.hidden.add("robot"), "robot marker not tracked"),
+        (lambda d: setattr(d.tracker, "delay_s", 0.15), "ms old"),
+        (lambda d: setattr(d.robot, "fault", "estop"), "robot fault estop"),
+    ],
+)
+def test_laser_goes_off_in_the_cycle_guidance_fails(breakage, reason):
+    devices, controller = _world(GOAL)
+    _run(devices, controller, 20)
+    assert devices.robot.laser_on
+    breakage(devices)
+    cycle = controller.step()
+    assert not devices.robot.laser_on and not cycle.laser_on
+    assert controller.state is State.LOST
+    assert reason in controller.reason
+
+
+def test_a_stale_frame_just_inside_the_limit_keeps_guiding():
+    devices, controller = _world(GOAL)
+    _run(devices, controller, 20)
+    devices.tracker.delay_s = 0.09
+    _run(devices, controller, 2)
+    assert devices.robot.laser_on and controller.state is State.AIMED
+
+
+def test_guidance_recovers_when_the_marker_returns():
+    devices, controller = _world(GOAL)
+    _run(devices, controller, 20)
+    devices.tracker.hidden.add("bone")
+    _run(devices, controller, 3)
+    devices.tracker.hidden.clear()
+    _run(devices, controller, 10)
+    assert controller.state is State.AIMED and devices.robot.laser_on
+
+
+def test_an_unreachable_hole_is_refused_naming_the_joint_and_never_lit():
+    steep = Axis([15.0, 600.0, 320.0], [0.0, 1.0, 1.0])  # 45 deg tilt > the 30 deg limit
+    devices, controller = _world(steep)
+    _run(devices, controller, 20)
+    assert controller.state is State.REFUSED
+    assert "j3_tilt" in controller.reason
+    assert not any(on for _, on in devices.robot.laser_history)
+
+
+def test_a_refused_recovery_refuses_guidance():
+    devices, controller = _world(GOAL)
+    controller.recover = lambda shot: Recovery.refused("model", "the shot is blank: no contrast")
+    _run(devices, controller, 10)
+    assert controller.state is State.REFUSED
+    assert "blank" in controller.reason
+    assert devices.imager.n_shots == 1 and not devices.robot.laser_on

@@ -1,0 +1,76 @@
+"""Closed-loop trials in the twin with the oracle recovery (guidance, robot, surgeon, scoring
+without recovery error), and the refusals a run must give."""
+
+from dataclasses import replace
+
+import pytest
+
+from models.scenario import load_scenario
+from sim.procedure.trial import run_trial
+
+BASE = load_scenario()
+FAST = replace(BASE, errors=replace(BASE.errors, calibration=False))  # exact calibration: no plate
+
+
+def _errors(report):
+    return [h["angular_error_deg"] for h in report["holes"]]
+
+
+def _laser_was_lit(result) -> bool:
+    return any(cmd == ("laser", (True,)) for cmd in result.twin.robot.commands)
+
+
+def test_default_run_is_guided_and_both_holes_hit_the_sensor():
+    report = run_trial(FAST, "oracle").report
+    assert report["status"] == "guided", report["refusal_reason"]
+    assert all(h["sensor_hit"] for h in report["holes"])
+    assert max(_errors(report)) <= 0.2
+    assert report["timings_ms"]["cycle_median"] <= 10.0
+
+
+def test_same_seed_gives_the_same_report():
+    a, b = run_trial(FAST, "oracle").report, run_trial(FAST, "oracle").report
+    assert a["holes"] == b["holes"]
+
+
+def test_sensor_hit_with_the_beam_on_the_true_axis_means_the_drill_passes():
+    exact = replace(FAST, errors=replace(FAST.errors, tracking=False, surgeon=False, robot=False))
+    report = run_trial(exact, "oracle").report
+    assert report["status"] == "guided"
+    for hole in report["holes"]:
+        assert hole["angular_error_deg"] < 0.01
+        assert hole["sensor_hit"] and hole["drill_passes"], hole
+
+
+def test_a_leg_moved_after_imaging_is_followed():
+    moved = replace(
+        FAST, events=replace(FAST.events, leg_shift_mm=(20.0, 0.0, 0.0), leg_rotation_deg=(0, 3, 0))
+    )
+    result = run_trial(moved, "oracle")
+    assert result.report["status"] == "guided", result.report["refusal_reason"]
+    assert max(_errors(result.report)) <= 0.2
+
+
+def test_bone_marker_covered_after_imaging_keeps_the_laser_off():
+    covered = replace(FAST, events=replace(FAST.events, occlude_after_imaging=("bone",)))
+    result = run_trial(covered, "oracle")
+    assert result.report["status"] == "refused"
+    assert "bone marker not tracked" in result.report["refusal_reason"]
+    assert not _laser_was_lit(result)
+
+
+def test_a_hole_out_of_reach_is_refused_naming_the_joint():
+    far = replace(FAST, robot=replace(FAST.robot, base_position_mm=(30.0, -700.0, 300.0)))
+    result = run_trial(far, "oracle")
+    assert result.report["status"] == "refused"
+    assert "j2_across" in result.report["refusal_reason"]
+    assert not _laser_was_lit(result)
+
+
+@pytest.mark.parametrize("method", ["model", "frontoparallel"])
+def test_navigation_methods_run_to_a_report(method):
+    report = run_trial(FAST, method).report
+    assert report["method"] == method and report["fluoro_shots"] >= 1
+    assert report["status"] in ("guided", "refused")
+    if report["status"] == "refused":
+        assert report["refusal_reason"]
