@@ -1,4 +1,13 @@
 """The one hardware interface (protocols and records) and the real drivers.
 
 Imports ``models`` only.  The sim backends in ``sim/`` implement the same interface.
+
+- ``interface``: the protocols and records every backend implements;
+- ``protocol``: the robot's serial protocol codec (``docs/serial-protocol.md``), no I/O;
+- ``serial_robot``: the robot driver on pyserial (``SerialRobot``);
+- ``emulator``: the robot firmware emulator and ``distalnav emulate-robot`` (``emulator.cli.main``);
+- ``camera``: the stereo camera over OpenCV capture (``VideoStereoCamera``);
+- ``carm``: the C-arm over a frame grabber (``VideoXrayImager``) or a DICOM folder
+  (``DicomFolderImager``, needs the ``dicom`` extra);
+- ``clock``: the real session clock (``MonotonicClock``); ``video``: OpenCV capture helpers.
 """
