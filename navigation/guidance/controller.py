@@ -62,8 +62,8 @@ class GuidanceSettings:
     motion_rad: float = np.radians(0.5)
     aim_tolerance_mm: float = 0.05
     aim_tolerance_rad: float = np.radians(0.02)
-    retarget_mm: float = 0.005
-    retarget_rad: float = np.radians(0.002)
+    retarget_mm: float = 0.03
+    retarget_rad: float = np.radians(0.01)
     max_shots: int = 4
     probe_depth_mm: float = 600.0  # where a C-arm move is measured, along the central ray
 
@@ -128,6 +128,7 @@ class GuidanceController:
         self.shots = 0
         self.log = _Log()
         self._laser_state = False
+        self._commanded: Axis | None = None
 
     # -- public ------------------------------------------------------------------------------
 
@@ -216,6 +217,7 @@ class GuidanceController:
         self._aim_window = StaticWindow(
             s.window_frames, s.motion_mm, s.motion_rad, target.axis_bone_marker.point_mm
         )
+        self._commanded = None
         self._go(State.AIMING)
         return self._aiming()
 
@@ -243,13 +245,14 @@ class GuidanceController:
             self._laser(False)
             self._go(State.REFUSED, f"hole {self.target.name}: {exc}")
             return (np.nan, np.nan)
-        self._command(joints, state)
-        return self._light(state, goal)
+        commanded = self._command(joints, goal)
+        return self._light(state, commanded)
 
     # -- helpers -----------------------------------------------------------------------------
 
     def _light(self, state: RobotState, goal: Axis) -> tuple[float, float]:
-        """Laser on only while the measured beam lies on the goal; the state follows."""
+        """Laser on only while the measured beam lies on the commanded goal (which is within the
+        retarget deadband of the latest estimate); the state follows."""
         s = self.settings
         residual = beam_residual(beam_axis(self.robot_model, state.joints), goal)
         # the encoders' beam is what counts: small refinements of the goal keep the laser on
@@ -266,13 +269,18 @@ class GuidanceController:
             self._go(State.AIMED)
         return (residual.angle_rad, residual.point_distance_mm)
 
-    def _command(self, joints: tuple[float, ...], state: RobotState) -> None:
+    def _command(self, joints: tuple[float, ...], goal: Axis) -> Axis:
+        """Send ``joints`` unless the goal is within the deadband of the one last sent (the
+        averaged estimate creeps by a fraction of the noise each frame); the goal in force."""
         s = self.settings
-        if state.target is not None:
-            d = np.abs(np.subtract(joints, state.target))
-            if d[:2].max() <= s.retarget_mm and d[2:].max() <= s.retarget_rad:
-                return
+        last = self._commanded
+        if last is not None:
+            residual = beam_residual(last, goal)
+            if residual.angle_rad <= s.retarget_rad and residual.point_distance_mm <= s.retarget_mm:
+                return last
         self.devices.robot.move_to(tuple(float(v) for v in joints))
+        self._commanded = goal
+        return goal
 
     def _stale(self, frame: TrackerFrame, needed: tuple[str, ...]) -> str:
         for name in needed:

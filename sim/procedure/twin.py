@@ -20,6 +20,7 @@ from sim.backends.clock import SimClock
 from sim.backends.drill_sensor import SimDrillSensor
 from sim.backends.pose_tracker import SimPoseTracker
 from sim.backends.robot import SimRobot
+from sim.backends.stereo_tracker import SimStereoTracker
 from sim.backends.xray_imager import SimXrayImager
 from sim.scene import Scene, build_scene, names
 from sim.scene.state import place_mocap, world_from_body
@@ -64,16 +65,22 @@ class Twin:
         if not self.scenario.errors.tracking:
             profile = replace(profile, position_rms_mm=0.0)
         self.clock = SimClock(self.data)
-        self.tracker = SimPoseTracker(
-            self.model,
-            self.data,
-            profile,
-            world_from_tracker(self.scenario.tracker),
-            parts.markers,
-            rng_tracker,
-            self.clock,
-        )
-        self.period_s = 1.0 / profile.frame_rate_hz
+        if self.scenario.tracker.source == "stereo":
+            self.tracker = SimStereoTracker(
+                self.scene, self.data, parts.stereo_camera, parts.markers, rng_tracker, self.clock
+            )
+            self.period_s = self.tracker.period_s
+        else:
+            self.tracker = SimPoseTracker(
+                self.model,
+                self.data,
+                profile,
+                world_from_tracker(self.scenario.tracker),
+                parts.markers,
+                rng_tracker,
+                self.clock,
+            )
+            self.period_s = 1.0 / profile.frame_rate_hz
         self.robot = SimRobot(self.model, self.data, parts.robot, self.clock)
         self.devices = Devices(
             clock=self.clock,
