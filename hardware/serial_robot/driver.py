@@ -130,9 +130,11 @@ class SerialRobot:
 
         Raises DeviceError if the port cannot be opened, nothing answers, or the firmware
         speaks another protocol version or has a watchdog the heartbeat cannot keep up with.
+        Connecting again after the link was lost (the cable re-plugged) opens the port anew.
         """
-        if self.link.is_open:
+        if self.link.is_open and self.link.lost is None:
             return
+        self.disconnect()
         self.link.open()
         try:
             reply = self._expect(Hello(), Version)

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from hardware.emulator import FirstOrderJoints, PtyStream
+from hardware.emulator import FaultSpec, FirstOrderJoints, PtyStream, RobotEmulator
 from hardware.interface import DeviceError, Robot
 from hardware.protocol import (
     Ack,
@@ -192,6 +192,26 @@ def test_unplugged_while_idle_is_reported(emulator_factory, robot):
     arm.disconnect()
 
 
+def test_reconnect_after_the_cable_is_back(robot):
+    from hardware.emulator import SocketServerStream
+
+    server = SocketServerStream()
+    url = server.url
+    first = RobotEmulator(server, robot, faults=FaultSpec(disconnect_after=5)).start()
+    arm = SerialRobot(url, robot, **FAST)
+    arm.connect()
+    with pytest.raises(DeviceError, match="disconnected"):
+        for _ in range(20):
+            arm.state()
+    first.stop()
+    host, port = url.removeprefix("socket://").split(":")
+    with RobotEmulator(SocketServerStream(host, int(port)), robot):
+        arm.connect()  # opens the port anew
+        arm.home()
+        assert arm.state().ok
+    arm.disconnect()
+
+
 def test_missing_port_is_reported(robot, tmp_path):
     with pytest.raises(DeviceError, match="cannot open"):
         SerialRobot(str(tmp_path / "ttyUSB9"), robot).connect()
@@ -253,7 +273,7 @@ def test_estop_refuses_the_laser(emulator_factory, robot):
 
 
 def test_socket_url(robot):
-    from hardware.emulator import FaultSpec, RobotEmulator, SocketServerStream
+    from hardware.emulator import SocketServerStream
 
     server = SocketServerStream()
     with RobotEmulator(server, robot, faults=FaultSpec(delay_ms=5.0)):
