@@ -17,6 +17,11 @@ METHODS = ("model", "frontoparallel", "toolcurve", "oracle")
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["emulate-robot"]:  # its own parser, in hardware/
+        from hardware.emulator.cli import main as emulate_robot
+
+        return emulate_robot(argv[1:])
     parser = _parser()
     args = parser.parse_args(argv)
     try:
@@ -61,6 +66,12 @@ def _parser() -> argparse.ArgumentParser:
     register.add_argument("--out", type=Path, default=Path("runs/registration"), help="output dir")
     register.add_argument("--seed", type=int, default=0, help="seed of the poses and noise")
     register.set_defaults(func=_register)
+
+    sub.add_parser(
+        "emulate-robot",
+        help="play the robot firmware over a pty or socket (--port URL [--faults SPEC])",
+        add_help=False,
+    )
 
     bench = sub.add_parser("bench", help="timing benchmarks (medians), optionally as JSON")
     bench.add_argument("which", nargs="?", default="all", choices=[*BENCH_NAMES, "all"])
@@ -109,7 +120,13 @@ def _run(args: argparse.Namespace) -> int:
     from sim.procedure.summary import hole_table
     from sim.procedure.trial import run_trial
 
-    for flag in ("robot", "tracker", "carm"):
+    robot_url = None
+    if args.robot.startswith("serial:"):
+        robot_url = args.robot.removeprefix("serial:")
+    elif args.robot != "sim":
+        print(f"distalnav run: --robot {args.robot}: expected sim or serial:URL", file=sys.stderr)
+        return 2
+    for flag in ("tracker", "carm"):
         if getattr(args, flag) != "sim":
             print(
                 f"distalnav run: --{flag} {getattr(args, flag)}: not available yet", file=sys.stderr
@@ -117,7 +134,7 @@ def _run(args: argparse.Namespace) -> int:
             return 2
     overrides = {} if args.seed is None else {"seed": args.seed}
     scenario = load_scenario(args.scenario, **overrides)
-    result = run_trial(scenario, args.method)
+    result = run_trial(scenario, args.method, robot_url=robot_url)
     path = write_json(args.out / "report.json", result.report)
     print(hole_table(result.report))
     print(f"wrote {path}")

@@ -54,7 +54,9 @@ def effective_scenario(scenario: Scenario) -> Scenario:
 class Twin:
     """Scene, data and the sim devices of a run; ``advance`` steps the physics."""
 
-    def __init__(self, scenario: Scenario, seed: int | None = None) -> None:
+    def __init__(
+        self, scenario: Scenario, seed: int | None = None, *, robot_url: str | None = None
+    ) -> None:
         self.scenario = effective_scenario(scenario)
         self.scene: Scene = build_scene(self.scenario)
         self.model, self.data = self.scene.model, self.scene.make_data()
@@ -81,7 +83,13 @@ class Twin:
                 self.clock,
             )
             self.period_s = 1.0 / profile.frame_rate_hz
-        self.robot = SimRobot(self.model, self.data, parts.robot, self.clock)
+        self.sim_robot = SimRobot(self.model, self.data, parts.robot, self.clock)
+        self.robot = self.sim_robot
+        if robot_url is not None:  # a real robot commands, the twin mirrors it
+            from hardware.serial_robot.driver import SerialRobot
+            from sim.backends.mirrored_robot import MirroredRobot
+
+            self.robot = MirroredRobot(SerialRobot(robot_url, parts.robot), self.sim_robot)
         self.devices = Devices(
             clock=self.clock,
             imager=SimXrayImager(self.scene, self.data, self.scenario.xray, rng_xray, self.clock),
@@ -135,5 +143,5 @@ class Twin:
 
     def settle_robot(self) -> None:
         t_end = self.data.time + SETTLE_LIMIT_S
-        while self.robot.state().moving and self.data.time < t_end:
+        while self.sim_robot.state().moving and self.data.time < t_end:
             self.advance(self.period_s)

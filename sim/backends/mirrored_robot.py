@@ -1,0 +1,87 @@
+"""A real robot in the loop, mirrored by the twin (``--robot serial:URL``).
+
+Commands go to the real robot (any ``hardware.interface.Robot``, e.g. the serial driver); every
+state it reports is written into the twin's robot joints, so the twin's laser beam, the drill
+sensor and the scoring follow the joints the robot reports, and ``history`` keeps commanded
+against reported for the recording.
+"""
+
+from __future__ import annotations
+
+import mujoco
+
+from hardware.interface import Robot, RobotState
+from models.robot import LaserRobot
+from sim.backends.robot import SimRobot
+from sim.units import m_from_mm
+
+
+class MirroredRobot:
+    """``hardware.interface.Robot`` forwarding to ``real`` and mirroring it in ``twin_robot``."""
+
+    def __init__(self, real: Robot, twin_robot: SimRobot) -> None:
+        self.real, self.twin = real, twin_robot
+        self.laser_on = False
+        self.history: list[tuple[float, tuple | None, tuple]] = []
+        self.commands = twin_robot.commands
+
+    def connect(self) -> None:
+        self.real.connect()
+        self.real.home()  # clears a latched fault of an earlier session
+        self.state()
+
+    def home(self) -> None:
+        self.real.home()
+
+    def move_to(self, joints) -> None:
+        self.real.move_to(tuple(joints))
+        self.commands.append(("move", tuple(joints)))
+
+    def state(self) -> RobotState:
+        state = self.real.state()
+        self._mirror(state.joints)
+        self.laser_on = state.laser_on
+        self.history.append((state.timestamp_s, state.target, state.joints))
+        return state
+
+    def set_laser(self, on: bool) -> None:
+        self.real.set_laser(on)
+        self.laser_on = bool(on)
+        self.commands.append(("laser", (self.laser_on,)))
+
+    def stop(self) -> None:
+        self.laser_on = False
+        self.real.stop()
+
+    def disconnect(self) -> None:
+        self.laser_on = False
+        self.real.disconnect()
+
+    def _mirror(self, joints) -> None:
+        model, data = self.twin.model, self.twin.data
+        for name, qpos, dof, act, value in zip(
+            ("j1_along", "j2_across", "j3_tilt", "j4_arc"),
+            self.twin._qpos,
+            self.twin._dof,
+            self.twin._act,
+            joints,
+            strict=True,
+        ):
+            value = m_from_mm(value) if LaserRobot.is_prismatic(name) else float(value)
+            data.qpos[qpos] = value
+            data.qvel[dof] = 0.0
+            data.ctrl[act] = value
+        mujoco.mj_kinematics(model, data)
+
+    def __enter__(self) -> MirroredRobot:
+        self.connect()
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        try:
+            self.stop()
+        finally:
+            self.disconnect()
+
+
+__all__ = ["MirroredRobot"]
