@@ -25,15 +25,38 @@ from sim.procedure.scoring import HoleScore, score_hole
 from sim.procedure.setup import RunSetup, prepare
 from sim.procedure.surgeon import Drilled, SimSurgeon
 from sim.procedure.twin import Twin
+from sim.xray.render import world_from_xray
 
 MAX_SIM_S = 120.0
 GUIDANCE_TIMEOUT_S = 5.0
 GUIDING = (State.AIMED, State.DRILL_ALIGNED)
 
 
+@dataclass(frozen=True)
+class StateFrame:
+    """The twin's movable state after one controller cycle, as MuJoCo holds it: sim time (s),
+    ``qpos`` (m, rad) and the mocap bodies' positions (m) and quaternions (w, x, y, z).  Replaying
+    it (``mj_kinematics``) gives every body's pose at that time (``sim.recording``)."""
+
+    time_s: float
+    qpos: np.ndarray
+    mocap_pos: np.ndarray
+    mocap_quat: np.ndarray
+
+    @classmethod
+    def capture(cls, data) -> StateFrame:
+        return cls(
+            float(data.time), data.qpos.copy(), data.mocap_pos.copy(), data.mocap_quat.copy()
+        )
+
+
 @dataclass
 class TrialResult:
-    """The report and what a recording or a test may look at afterwards."""
+    """The report and what a recording or a test may look at afterwards.
+
+    ``frames`` holds the state after every controller cycle (``frames[i]`` with
+    ``controller.log.cycles[i]``); ``shot_poses[i]`` is the true ``world_from_xray`` (4, 4, mm)
+    when ``shots[i]`` was exposed."""
 
     report: dict
     twin: Twin
@@ -42,10 +65,13 @@ class TrialResult:
     shots: list[tuple[XrayShot, Recovery]] = field(default_factory=list)
     drilled: dict[str, Drilled] = field(default_factory=dict)
     scores: dict[str, HoleScore] = field(default_factory=dict)
+    frames: list[StateFrame] = field(default_factory=list)
+    shot_poses: list[np.ndarray] = field(default_factory=list)
 
 
-def _timed_recoverer(recover, shots: list, timings: list):
+def _timed_recoverer(recover, shots: list, timings: list, twin: Twin, shot_poses: list):
     def run(shot: XrayShot) -> Recovery:
+        shot_poses.append(world_from_xray(twin.model, twin.data))
         start = time.perf_counter()
         recovery = recover(shot)
         timings.append(1e3 * (time.perf_counter() - start))
@@ -63,14 +89,16 @@ def run_trial(
     tool_curve=None,
     settings: GuidanceSettings | None = None,
     twin: Twin | None = None,
+    robot_url: str | None = None,
 ) -> TrialResult:
     """Run the procedure of ``scenario`` with recovery ``method``; never raises for a refusal."""
     start = time.perf_counter()
-    twin = twin or Twin(scenario, seed)
+    twin = twin or Twin(scenario, seed, robot_url=robot_url)
     t_setup = time.perf_counter()
     setup = prepare(twin)
     setup_ms = 1e3 * (time.perf_counter() - t_setup)
     shots: list = []
+    shot_poses: list[np.ndarray] = []
     recovery_ms: list[float] = []
     nail = twin.scene.parts.nail
     if method == ORACLE:
@@ -82,7 +110,7 @@ def run_trial(
         twin.scene.parts.robot,
         setup.robot_marker_from_robot_base,
         setup.imaging,
-        _timed_recoverer(recover, shots, recovery_ms),
+        _timed_recoverer(recover, shots, recovery_ms, twin, shot_poses),
         settings,
     )
     surgeon = SimSurgeon(
@@ -94,7 +122,7 @@ def run_trial(
         twin.rng_surgeon,
     )
     surgeon.park()
-    result = TrialResult({}, twin, controller, setup, shots)
+    result = TrialResult({}, twin, controller, setup, shots, shot_poses=shot_poses)
     with twin.robot:
         _loop(twin, controller, surgeon, result)
     result.report = _report(result, method, recovery_ms, setup_ms, start)
@@ -108,6 +136,7 @@ def _loop(twin: Twin, controller: GuidanceController, surgeon: SimSurgeon, resul
     result.report["failed_holes"] = failed
     while twin.data.time < MAX_SIM_S:
         controller.step()
+        result.frames.append(StateFrame.capture(twin.data))
         now = twin.clock.now_s()
         state = controller.state
         if state in (State.REFUSED, State.DONE):
