@@ -1,0 +1,37 @@
+"""``distalnav run --robot serial:URL`` against the firmware emulator over a real socket: the same
+navigation code drives it, and the twin mirrors the reported joints."""
+
+from dataclasses import replace
+
+import pytest
+
+from hardware.emulator.emulator import RobotEmulator
+from hardware.emulator.streams import SocketServerStream
+from models.catalogue import load_part
+from models.scenario import load_scenario
+from sim.procedure.trial import run_trial
+
+BASE = load_scenario()
+EXACT = replace(BASE, errors=replace(BASE.errors, calibration=False, tracking=False, surgeon=False))
+
+
+@pytest.fixture
+def emulator_url():
+    stream = SocketServerStream("127.0.0.1", 0)
+    emulator = RobotEmulator(stream, load_part("robots", "bartlab_4dof")).start()
+    yield stream.url, emulator
+    emulator.stop()
+
+
+def test_emulated_robot_gives_the_sim_robot_report(emulator_url):
+    url, emulator = emulator_url
+    serial = run_trial(EXACT, "oracle", robot_url=url).report
+    sim = run_trial(EXACT, "oracle").report
+    assert serial["status"] == sim["status"] == "guided"
+    for a, b in zip(serial["holes"], sim["holes"], strict=True):
+        assert a["angular_error_deg"] == pytest.approx(b["angular_error_deg"], abs=0.01)
+        assert a["entry_error_mm"] == pytest.approx(b["entry_error_mm"], abs=0.01)
+        assert a["exit_error_mm"] == pytest.approx(b["exit_error_mm"], abs=0.01)
+        assert a["sensor_hit"] and a["drill_passes"] == b["drill_passes"]
+    moves = [c for c in emulator.executed() if "move" in str(c).lower()]
+    assert moves, "the emulator executed no move"
