@@ -20,7 +20,7 @@ $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
 	touch $@ $(VENV)/.installed
 
 run: $(VENV)/.installed
-	$(BIN)/distalnav scene --mjcf $(OUT)/scene.xml --overview $(OUT)/overview.png
+	$(BIN)/distalnav run --out $(OUT) --rerun
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check .
