@@ -116,6 +116,7 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from hardware.interface import DeviceError
     from sim.experiments.reports import write_json
     from sim.procedure.summary import hole_table
     from sim.procedure.trial import run_trial
@@ -126,15 +127,15 @@ def _run(args: argparse.Namespace) -> int:
     elif args.robot != "sim":
         print(f"distalnav run: --robot {args.robot}: expected sim or serial:URL", file=sys.stderr)
         return 2
-    for flag in ("tracker", "carm"):
-        if getattr(args, flag) != "sim":
-            print(
-                f"distalnav run: --{flag} {getattr(args, flag)}: not available yet", file=sys.stderr
-            )
-            return 2
     overrides = {} if args.seed is None else {"seed": args.seed}
     scenario = load_scenario(args.scenario, **overrides)
-    result = run_trial(scenario, args.method, robot_url=robot_url)
+    try:
+        result = run_trial(
+            scenario, args.method, robot_url=robot_url, tracker=args.tracker, carm=args.carm
+        )
+    except (ValueError, DeviceError, ImportError) as exc:
+        print(f"distalnav run: {exc}", file=sys.stderr)
+        return 2
     path = write_json(args.out / "report.json", result.report)
     print(hole_table(result.report))
     print(f"wrote {path}")

@@ -186,7 +186,7 @@ class GuidanceController:
 
     def _imaging(self) -> tuple[float, float]:
         self._laser(False)
-        frame = self.devices.tracker.poll()
+        frame = self._poll()
         reason = self._stale(frame, ("bone", "carm"))
         if reason:
             self._carm_window.clear()
@@ -222,7 +222,7 @@ class GuidanceController:
         return self._aiming()
 
     def _aiming(self) -> tuple[float, float]:
-        frame = self.devices.tracker.poll()
+        frame = self._poll()
         try:
             state = self.devices.robot.state()
         except DeviceError as exc:
@@ -282,10 +282,17 @@ class GuidanceController:
         self._commanded = goal
         return goal
 
+    def _poll(self) -> TrackerFrame:
+        """The tracker's frame; a failing tracker gives a frame with every marker missing."""
+        try:
+            return self.devices.tracker.poll()
+        except DeviceError as exc:
+            return TrackerFrame(self.devices.clock.now_s(), {}, {"tracker": str(exc)})
+
     def _stale(self, frame: TrackerFrame, needed: tuple[str, ...]) -> str:
         for name in needed:
             if name not in frame.poses:
-                why = frame.missing.get(name, "not in the frame")
+                why = frame.missing.get(name) or frame.missing.get("tracker", "not in the frame")
                 return f"{name} marker not tracked: {why}"
         age = self.devices.clock.now_s() - frame.timestamp_s
         if age > self.settings.max_age_s:

@@ -1,6 +1,7 @@
 """Optical tracking: blobs, stereo, marker identification and pose from stereo IR images."""
 
 from navigation.tracking.blobs import detect_blobs
+from navigation.tracking.camera_tracker import CameraTracker
 from navigation.tracking.identify import Identified, identify_markers
 from navigation.tracking.pose_fit import MarkerPose, TrackingError, fit_marker_pose
 from navigation.tracking.rig import StereoRig
@@ -13,6 +14,7 @@ from navigation.tracking.stereo import (
 from navigation.tracking.tracker import Missing, track_frame
 
 __all__ = [
+    "CameraTracker",
     "Identified",
     "MarkerPose",
     "Missing",

@@ -32,6 +32,13 @@ class SimXrayImager:
         )
         self.n_shots = 0
 
+    def warm_up(self) -> None:
+        """Run the compiled kernels once (no shot counted, no draw from the run's generator): the
+        first call loads them, holding Python's lock for a moment, which must not happen while a
+        robot's heartbeat thread has to run."""
+        integrals = self.renderer.line_integrals(self.scene.model, self.data)
+        expose(integrals, self.scene.parts.carm, self.exposure, np.random.default_rng(0))
+
     def acquire(self) -> XrayShot:
         integrals = self.renderer.line_integrals(self.scene.model, self.data)
         image = expose(integrals, self.scene.parts.carm, self.exposure, self.rng)

@@ -29,6 +29,7 @@ from sim.xray.render import world_from_xray
 
 MAX_SIM_S = 120.0
 GUIDANCE_TIMEOUT_S = 5.0
+IMAGING_TIMEOUT_S = 10.0
 GUIDING = (State.AIMED, State.DRILL_ALIGNED)
 
 
@@ -90,10 +91,12 @@ def run_trial(
     settings: GuidanceSettings | None = None,
     twin: Twin | None = None,
     robot_url: str | None = None,
+    tracker: str = "sim",
+    carm: str = "sim",
 ) -> TrialResult:
     """Run the procedure of ``scenario`` with recovery ``method``; never raises for a refusal."""
     start = time.perf_counter()
-    twin = twin or Twin(scenario, seed, robot_url=robot_url)
+    twin = twin or Twin(scenario, seed, robot_url=robot_url, tracker=tracker, carm=carm)
     t_setup = time.perf_counter()
     setup = prepare(twin)
     setup_ms = 1e3 * (time.perf_counter() - t_setup)
@@ -122,6 +125,7 @@ def run_trial(
         twin.rng_surgeon,
     )
     surgeon.park()
+    twin.imager.warm_up()
     result = TrialResult({}, twin, controller, setup, shots, shot_poses=shot_poses)
     with twin.robot:
         _loop(twin, controller, surgeon, result)
@@ -162,6 +166,11 @@ def _loop(twin: Twin, controller: GuidanceController, surgeon: SimSurgeon, resul
                 failed[hole] = "the surgeon could not bring the sensor onto the beam"
                 surgeon.park()
                 controller.next_hole()
+        elif not controller.targets and now > IMAGING_TIMEOUT_S:
+            controller.abort(
+                f"no shot could be taken in {IMAGING_TIMEOUT_S:g} s: {controller.reason}"
+            )
+            return
         elif controller.targets and now - last_good > GUIDANCE_TIMEOUT_S:
             controller.abort(f"no valid guidance for {GUIDANCE_TIMEOUT_S:g} s: {controller.reason}")
             return
@@ -218,7 +227,7 @@ def _report(result: TrialResult, method: str, recovery_ms, setup_ms: float, star
         "method": method,
         "seed": twin.scenario.seed,
         "scenario": twin.scenario.name,
-        "fluoro_shots": twin.devices.imager.n_shots,
+        "fluoro_shots": controller.shots,
         "holes": holes,
         "recovery": [
             {"status": r.status, "reason": r.reason, **{k: _num(v) for k, v in r.quality.items()}}

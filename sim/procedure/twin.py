@@ -17,6 +17,7 @@ from hardware.interface import Devices
 from models.nail import NailDeformation
 from models.scenario import Scenario
 from sim.backends.clock import SimClock
+from sim.backends.devices import real_imager, real_tracker
 from sim.backends.drill_sensor import SimDrillSensor
 from sim.backends.pose_tracker import SimPoseTracker
 from sim.backends.robot import SimRobot
@@ -55,7 +56,13 @@ class Twin:
     """Scene, data and the sim devices of a run; ``advance`` steps the physics."""
 
     def __init__(
-        self, scenario: Scenario, seed: int | None = None, *, robot_url: str | None = None
+        self,
+        scenario: Scenario,
+        seed: int | None = None,
+        *,
+        robot_url: str | None = None,
+        tracker: str = "sim",
+        carm: str = "sim",
     ) -> None:
         self.scenario = effective_scenario(scenario)
         self.scene: Scene = build_scene(self.scenario)
@@ -90,10 +97,11 @@ class Twin:
             from sim.backends.mirrored_robot import MirroredRobot
 
             self.robot = MirroredRobot(SerialRobot(robot_url, parts.robot), self.sim_robot)
+        self.imager = SimXrayImager(self.scene, self.data, self.scenario.xray, rng_xray, self.clock)
         self.devices = Devices(
             clock=self.clock,
-            imager=SimXrayImager(self.scene, self.data, self.scenario.xray, rng_xray, self.clock),
-            tracker=self.tracker,
+            imager=self.imager if carm == "sim" else real_imager(carm, self.clock),
+            tracker=self.tracker if tracker == "sim" else real_tracker(tracker, parts, self.clock),
             robot=self.robot,
             sensor=SimDrillSensor(self.model, self.data, self.robot, self.clock),
         )

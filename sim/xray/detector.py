@@ -47,7 +47,7 @@ def expose(
     return out
 
 
-@numba.njit(parallel=True, cache=True)
+@numba.njit(parallel=True, cache=True, nogil=True)
 def _to_grey(expected, z, gain, out):
     """out = clip(round((lambda + sqrt(lambda) z) * gain)) for every pixel, in parallel."""
     for row in numba.prange(expected.shape[0]):

@@ -114,7 +114,7 @@ def _compose(near, far, mu, count, ends):
     return total
 
 
-@numba.njit(parallel=True, cache=True)
+@numba.njit(parallel=True, cache=True, nogil=True)
 def render_tiles(
     dirs,
     t_end,
