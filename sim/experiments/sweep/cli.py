@@ -1,0 +1,109 @@
+"""The ``distalnav sweep`` subcommand: ``add_sweep_parser(subparsers)`` adds it to the CLI.
+
+Exit codes: 0 when every trial asked for has a row and none raised; 1 when some raised (their
+rows say why); 2 for a config error (printed by ``distalnav``'s ``main``); 130 when interrupted
+(the rows written stay; ``--resume`` carries on).
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from pathlib import Path
+from types import FrameType
+
+from sim.experiments.sweep.config import SWEEP_METHODS
+
+
+def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``sweep`` to ``subparsers``; its ``func`` runs the sweep and returns the exit code."""
+    sweep = subparsers.add_parser(
+        "sweep",
+        help="many trials over a base scenario: grids, distributions, error budget",
+        description="Run a TOML sweep config's trials on local worker processes or a Dask "
+        "cluster; write DIR/trials.parquet, summary.json, summary.md and plots.",
+    )
+    sweep.add_argument("--config", type=Path, required=True, help="sweep config TOML")
+    sweep.add_argument("--trials", type=int, help="number of cases (default: the config's)")
+    sweep.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    sweep.add_argument(
+        "--scheduler", help="tcp://HOST:PORT of a Dask scheduler (instead of local workers)"
+    )
+    sweep.add_argument(
+        "--out", type=Path, help="output folder (default: runs/sweeps/<config name>)"
+    )
+    sweep.add_argument(
+        "--resume", action="store_true", help="carry on a sweep in --out, skipping written trials"
+    )
+    sweep.add_argument(
+        "--method", choices=SWEEP_METHODS, help="run only this method (instead of the config's)"
+    )
+    sweep.add_argument("--quiet", action="store_true", help="no progress line")
+    sweep.set_defaults(func=run_sweep_command)
+    return sweep
+
+
+def run_sweep_command(args: argparse.Namespace) -> int:
+    """Run the sweep that ``args`` describe; the exit code."""
+    from models.config import ConfigError
+    from sim.experiments.sweep.config import load_sweep_config
+    from sim.experiments.sweep.runner import run_sweep
+
+    config = load_sweep_config(args.config)
+    changes: dict = {}
+    if args.trials is not None:
+        if args.trials < 1:
+            raise ConfigError(f"--trials {args.trials}: must be at least 1")
+        changes["trials"] = args.trials
+    if args.method is not None:
+        changes["methods"] = (args.method,)
+    config = config.with_changes(**changes)
+    if args.workers < 1:
+        raise ConfigError(f"--workers {args.workers}: must be at least 1")
+    out = args.out or Path("runs/sweeps") / config.name
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        outcome = run_sweep(
+            config,
+            out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            progress=not args.quiet,
+        )
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    print(
+        f"sweep {config.name}: {outcome.ran} trial(s) run, {outcome.skipped} already there, "
+        f"{outcome.failed} raised, of {outcome.planned}, in {outcome.wall_s:.1f} s"
+    )
+    for path in outcome.summary_paths[:2]:
+        print(f"wrote {path}")
+    print(f"rows in {outcome.out / 'trials.parquet'}")
+    if outcome.interrupted:
+        print("interrupted: rerun with --resume to carry on", file=sys.stderr)
+        return 130
+    return 1 if outcome.failed else 0
+
+
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m sim.experiments.sweep.cli sweep ...``: the subcommand on its own."""
+    from models.config import ConfigError
+
+    parser = argparse.ArgumentParser(prog="distalnav")
+    add_sweep_parser(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as exc:
+        print(f"distalnav sweep: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,130 @@
+"""Sweeps that run: rows on disk, resume after an interruption, a Dask cluster, failed trials."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from models.config import ConfigError
+from sim.experiments.sweep.cli import main
+from sim.experiments.sweep.config import load_sweep_config
+from sim.experiments.sweep.runner import run_sweep
+from sim.experiments.sweep.store import TrialStore
+from sim.experiments.sweep.trials import case_params, plan
+from sim.experiments.sweep.worker import run_spec
+
+REPO = Path(__file__).parents[4]
+TIP = '[distributions]\n"surgeon.tip_error_mm" = { uniform = [-0.3, 0.3] }\n'
+
+
+def _rows(out: Path) -> list[dict]:
+    return sorted(pq.read_table(out / "trials.parquet").to_pylist(), key=lambda r: r["trial"])
+
+
+def test_four_trials_on_two_workers_write_four_rows_and_a_summary(make_config, tmp_path):
+    config = load_sweep_config(make_config(trials=4))
+    out = tmp_path / "out"
+    outcome = run_sweep(config, out, workers=2, progress=False)
+    assert (outcome.ran, outcome.failed, outcome.planned, outcome.interrupted) == (4, 0, 4, False)
+    rows = _rows(out)
+    assert [r["trial"] for r in rows] == [0, 1, 2, 3]
+    for row, spec in zip(rows, plan(config), strict=True):
+        assert row["error"] is None, row["error"]
+        assert row["status"] == "guided" and row["method"] == "oracle"
+        assert row["seed"] == spec.seed and row["tracker_profile"] == "polaris_vega"
+        assert (
+            row["param.nail.deformation.lateral_mm"]
+            == dict(spec.params)["nail.deformation.lateral_mm"]
+        )
+        assert [h["name"] for h in row["holes"]] == ["distal_1", "distal_2"]
+        assert json.loads(row["report_json"])["holes"][0]["angular_error_deg"] == pytest.approx(
+            row["holes"][0]["angular_error_deg"]
+        )
+    summary = json.loads((out / "summary.json").read_text())
+    (group,) = summary["groups"]
+    assert group["trials"] == 4 and group["holes"] == 8 and group["refusal_rate"] == 0.0
+    assert group["angular_error_deg"]["n"] == 8
+    assert group["shots_per_case_mean"] >= 1.0
+    assert "| oracle |" in (out / "summary.md").read_text()
+    assert (out / "errors_histogram.png").stat().st_size > 1000
+    assert (out / "errors_vs_nail_deformation_lateral_mm.png").is_file()
+
+
+def test_an_interrupted_sweep_resumes_to_exactly_the_trials_asked_for(make_config, tmp_path):
+    config = load_sweep_config(make_config(trials=5))
+    out = tmp_path / "out"
+    first = run_sweep(config, out, workers=2, progress=False, stop_after=2, write_summary=False)
+    assert first.interrupted and first.ran == 2
+    assert len(_rows(out)) == 2
+    with pytest.raises(ConfigError, match="--resume"):
+        run_sweep(config, out, workers=1, progress=False)
+    second = run_sweep(config, out, workers=2, progress=False, resume=True)
+    assert (second.skipped, second.ran) == (2, 3)
+    assert [r["trial"] for r in _rows(out)] == [0, 1, 2, 3, 4]
+    again = run_sweep(config, out, workers=1, progress=False, resume=True)
+    assert again.ran == 0 and len(_rows(out)) == 5
+    other = load_sweep_config(make_config(name="other", trials=5))
+    with pytest.raises(ConfigError, match="another config"):
+        run_sweep(other, out, workers=1, progress=False, resume=True)
+
+
+def test_a_sweep_runs_on_a_dask_local_cluster_and_records_failed_trials(make_config, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    config = load_sweep_config(make_config(trials=4, extra=TIP))
+    failing = {c for c in range(4) if dict(case_params(config, c))["surgeon.tip_error_mm"] < 0}
+    assert failing and len(failing) < 4  # the seed gives both kinds
+    out = tmp_path / "out"
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        outcome = run_sweep(config, out, scheduler=cluster.scheduler_address, progress=False)
+    assert (outcome.ran, outcome.failed) == (4, len(failing))
+    rows = _rows(out)
+    assert [r["trial"] for r in rows] == [0, 1, 2, 3]
+    for row in rows:
+        if row["case"] in failing:
+            assert "ConfigError" in row["error"] and "surgeon.tip_error_mm" in row["error"]
+            assert row["status"] is None
+        else:
+            assert row["error"] is None and row["status"] == "guided"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["errors"] == len(failing)
+    assert summary["groups"][0]["errors"] == len(failing)
+
+
+def test_a_trial_that_raises_is_a_row(make_config):
+    config = load_sweep_config(make_config(trials=4, extra=TIP))
+    spec = next(s for s in plan(config) if dict(s.params)["surgeon.tip_error_mm"] < 0)
+    row = run_spec(spec)
+    assert row["error"].startswith(f"ConfigError: trial {spec.index}: surgeon.tip_error_mm = -")
+    assert "out of range" in row["error"]
+    assert row["status"] is None and row["holes"] is None and row["wall_s"] >= 0
+
+
+@pytest.mark.slow
+def test_killed_midway_the_command_resumes_to_exactly_n_rows(make_config, tmp_path):
+    path = make_config(trials=6)
+    out = tmp_path / "out"
+    args = ["sweep", "--config", str(path), "--workers", "2", "--out", str(out), "--quiet"]
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen([sys.executable, "-m", "sim.experiments.sweep.cli", *args], env=env)
+    store = TrialStore(out, load_sweep_config(path))
+    deadline = time.monotonic() + 120
+    while len(store.done()) < 2 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) in (130, 0)
+    written = store.done()
+    assert len(written) >= 2
+    assert main([*args, "--resume"]) == 0
+    rows = _rows(out)
+    assert [r["trial"] for r in rows] == list(range(6))
+    assert not list((out / "trials.parquet").glob(".*"))  # no half-written part files
