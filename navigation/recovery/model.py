@@ -5,26 +5,29 @@ design (a cylinder of the nail's diameter, ``SEGMENT_HALF_MM`` either side of th
 hole's cylinder) is posed in 6-DOF in the ``xray`` frame; each hole gets its own piece, so the
 nail's bend (an arc of a few mm over 200 mm) does not misfit.  In a region of interest around the
 hole (``ROI_ALONG_MM`` along the nail, the nail's width plus ``ROI_MARGIN_MM`` across) the expected
-counts are
+grey levels are
 
-    m(u, v) = exp(P(u, v)) * G_sigma * exp(-mu * L(u, v; pose))
+    m(u, v) = exp(P(u, v)) * G_sigma * exp(-mu L_material - k_t (L_tunnel - L_hole))
 
-with ``L`` the exact length of the pixel's ray through the nail piece minus the hole
-(:mod:`navigation.recovery.projection`, which agrees with the renderer's ``models.raycast``),
-``mu`` the nail material's attenuation less that of the marrow filling the hole and canal, ``P``
-a quadratic background (log-counts) fitted jointly, and ``G_sigma`` the detector's Gaussian blur
-(``blur_sigma_px``).  The residual is taken in square-root counts (Poisson variance
-stabilised), minimised by Levenberg-Marquardt with the exact Jacobian over pose and background
-(:mod:`navigation.recovery.piecefit`).
+with the exact ray lengths of :mod:`navigation.recovery.projection` (which agrees with the
+renderer's ``models.raycast``), ``mu`` the nail material's attenuation less that of the marrow it
+displaces, ``P`` a quadratic background (log grey levels) fitted jointly, ``G_sigma`` the
+detector's Gaussian blur (``blur_sigma_px``) and a *tunnel* term: along the hole's line of sight
+beyond the nail (half-length ``h_t``) the filling may differ from the bone around it by ``k_t``
+(both fitted; in the twin the hole's cut runs 11 mm either side of the hole centre, through the
+bone).  The fit maximises the Poisson likelihood of the grey levels (the gain from the shot's
+own noise), by Levenberg-Marquardt / Fisher scoring with the exact Jacobian
+(:mod:`navigation.recovery.piecefit`); least squares on square-root counts, the first version's
+choice, is biased in the nearly black nail (a fraction of a quantum per pixel).
 
 Initialisation: the fronto-parallel detectors (:func:`navigation.recovery.frontoparallel.
 detect_holes`): the band's width gives the depth, the two hole centres the nail's direction, each
 ellipse's ratio the tilt of the hole from its ray.  A tilt and its mirror (about the hole centre)
 give the same picture up to perspective (the near rim is magnified about 2 % more than the far
 one), so both are fitted and the one with the lower cost is kept; ``sign_margin`` is their cost
-difference in units of the noise variance.
+difference in deviance units (noise variances).
 
-Quality per hole: ``chi`` (residual RMS over the shot's own noise level, estimated from
+Quality per hole: ``chi`` (Pearson residual RMS, the noise level estimated from the shot's own
 neighbouring-pixel differences: about 1 for a good fit), ``sign_margin``, ``tilt_deg`` (from the
 ray), ``depth_mm``, ``moved_mm`` (fit vs initial centre), ``n_px``.  Refusals: the
 :func:`check_shot` failures, no band or holes, a ROI leaving the shot, a failed or poor fit
@@ -57,7 +60,7 @@ ROI_MARGIN_MM = 2.0  # ROI beyond the nail's contour, each side
 SEGMENT_HALF_MM = 20.0  # the straight nail piece modelled around each hole
 BLUR_SIGMA_PX = 1.0  # focal spot and detector blur of the calibrated C-arm (about 0.99 px)
 BACKGROUND_DEGREE = 2
-MAX_CHI = 1.6  # residual RMS / noise
+MAX_CHI = 1.6  # Pearson residual RMS
 MIN_SIGN_MARGIN = 25.0  # cost difference (noise variances) needed to pick one of two mirrors
 SAME_AXIS_DEG = 0.3  # mirror candidates closer than this are one answer
 MAX_NAIL_AXIS_SPREAD_DEG = 3.0
@@ -228,7 +231,7 @@ def _fit_all(values, K, nail, band, ellipses, initial, sigma):
         margin = np.inf
         for other in candidates[1:]:
             if _angle_deg(best.xray_from_hole[:3, 2], other.xray_from_hole[:3, 2]) >= SAME_AXIS_DEG:
-                margin = min(margin, (other.cost - best.cost) / roi.noise**2)
+                margin = min(margin, other.cost - best.cost)
         frame = best.xray_from_hole
         point, direction = frame[:3, 3], frame[:3, 2]
         if direction[2] < 0:

@@ -20,13 +20,13 @@ axes, rotation about the hole centre).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from navigation.recovery.projection import piece_lengths
+from navigation.recovery.projection import CANAL, HOLE, MATERIAL, TUNNEL, piece_lengths
 from navigation.recovery.result import RecoveryRefused
 
 __all__ = ["BACKGROUND_DEGREE", "PieceFit", "Roi", "fit_piece", "moved"]
@@ -36,7 +36,37 @@ ROI_PAD_PX = 4  # box beyond the ROI's oriented rectangle: the blur's reach
 MAX_ITERATIONS = 40
 # stop when a step gains less than this many noise variances: the pose is then within a small
 # fraction of its own statistical uncertainty (a cost 1 variance above the minimum is 1 sigma)
-STOP_DECREASE_NOISE_VAR = 0.05
+STOP_DECREASE_NOISE_VAR = 0.1
+LAMBDA_MIN = 1e-4  # damping floor: a rejected step costs one evaluation to climb back
+NOISE_MODEL = "poisson"
+EXTRAS: tuple[str, ...] = ("tunnel",)
+_EXTRA_PARAMS = {"hole": ("k_h",), "canal": ("k_c", "r_c"), "tunnel": ("k_t", "h_t")}
+
+
+def extra_names() -> tuple[str, ...]:
+    """Names of the fitted extras, in order."""
+    return tuple(name for extra in EXTRAS for name in _EXTRA_PARAMS[extra])
+
+
+def extra_bounds(piece: PieceModel) -> dict[str, tuple[float, float]]:
+    """Bounds of the extras: contrasts within +-0.2/mm, the canal 0-3 mm wider than the nail,
+    the tunnel 0.5-12 mm beyond it."""
+    r = piece.nail_radius_mm
+    return {
+        "k_h": (-0.2, 0.2),
+        "k_c": (-0.2, 0.2),
+        "r_c": (r, r + 3.0),
+        "k_t": (-0.2, 0.2),
+        "h_t": (r + 0.5, r + 12.0),
+    }
+
+
+def initial_extras(piece: PieceModel) -> np.ndarray:
+    """Starting extras: small negative contrasts (the filling lighter), the canal 0.5 mm wider
+    than the nail, the tunnel as long again as the nail's radius."""
+    r = piece.nail_radius_mm
+    start = {"k_h": 0.0, "k_c": -0.02, "r_c": r + 0.5, "k_t": -0.02, "h_t": 2 * r}
+    return np.array([start[name] for name in extra_names()])
 
 
 @dataclass(frozen=True)
@@ -103,52 +133,136 @@ class Roi:
         rays = np.linalg.solve(K, np.stack([uu.ravel(), vv.ravel(), np.ones(uu.size)]))
         self.dirs = np.ascontiguousarray((rays / np.linalg.norm(rays, axis=0)).T)  # (N, 3)
         self.shape = uu.shape
-        scale = max(half_along_px, half_across_px)
-        un, vn = (uu - centre_px[0]) / scale, (vv - centre_px[1]) / scale
-        terms = [
-            un**i * vn**j
-            for i in range(BACKGROUND_DEGREE + 1)
-            for j in range(BACKGROUND_DEGREE + 1 - i)
-        ]
-        self.basis = np.ascontiguousarray(np.stack([t[self.mask] for t in terms], axis=1))
+        self.basis, self.unit = _background_basis(
+            rel[self.mask] @ along_px, rel[self.mask] @ across, half_along_px, half_across_px
+        )
         counts = values[v0 : v1 + 1, u0 : u1 + 1].astype(np.float64)
+        self.counts = np.maximum(counts[self.mask], 0.0)  # grey levels
         self.sqrt_counts = np.sqrt(np.maximum(counts, 0.0))
         self.observed = self.sqrt_counts[self.mask]
-        dif = np.diff(self.sqrt_counts, axis=1)[self.mask[:, 1:] & self.mask[:, :-1]]
+        # the noise of sqrt(grey) (sqrt(gain) / 2 for Poisson quanta times the gain), from
+        # neighbouring differences where both pixels are bright (the Gaussian regime)
+        pair = self.mask[:, 1:] & self.mask[:, :-1]
+        level = 0.5 * np.percentile(self.observed, 95)
+        bright = pair & (self.sqrt_counts[:, 1:] > level) & (self.sqrt_counts[:, :-1] > level)
+        if np.count_nonzero(bright) < 50:
+            bright = pair
+        dif = np.diff(self.sqrt_counts, axis=1)[bright]
         self.noise = float(1.4826 * np.median(np.abs(dif - np.median(dif))) / np.sqrt(2.0))
+        self.gain = 4.0 * self.noise**2  # grey levels per detected quantum
+        self.offset: float | np.ndarray = 0.0  # a known log-background added to the basis
+        positive = self.counts > 0
+        self._x_log_x = float(np.sum(self.counts[positive] * np.log(self.counts[positive])))
 
     @property
     def n_px(self) -> int:
         return int(self.observed.size)
 
     def transmission(
-        self, xray_from_hole: np.ndarray, piece: PieceModel, jacobian: bool = False
+        self,
+        xray_from_hole: np.ndarray,
+        piece: PieceModel,
+        extras: np.ndarray | None = None,
+        jacobian: bool = False,
     ) -> tuple[np.ndarray, np.ndarray | None]:
-        """Blurred ``T = exp(-mu L)`` over the ROI's pixels (M,) and, optionally, its pose
-        derivatives (M, 6) (``d(tau, omega)``, see :mod:`navigation.recovery.projection`)."""
-        length, dlength = piece_lengths(
+        """Blurred transmission over the ROI's pixels (M,) and, optionally, its derivatives
+        (M, 6 + n_extras): pose (``d(tau, omega)``, see :mod:`navigation.recovery.projection`)
+        then the extras (:func:`extra_names`).
+
+        ``T = exp(-mu L_material - E)``, ``E`` the sum of the enabled terms: ``hole`` ``k_h
+        L_hole``; ``canal`` ``k_c L_canal`` (the canal of radius ``r_c``); ``tunnel`` ``k_t
+        (L_tunnel - L_hole)`` (the tunnel of half-length ``h_t`` beyond the nail); each ``k``
+        the filling's attenuation less the background's, 1/mm.
+        """
+        names = extra_names()
+        extras = initial_extras(piece) if extras is None else extras
+        value = dict(zip(names, extras, strict=True))
+        lengths = piece_lengths(
             self.dirs,
             xray_from_hole,
             piece.nail_radius_mm,
             piece.half_length_mm,
             piece.hole_radius_mm,
             jacobian,
+            value.get("r_c", 0.0),
+            value.get("h_t", 0.0),
         )
-        t = np.exp(-piece.mu_per_mm * length)
+        mu = piece.mu_per_mm
+        k_h, k_c, k_t = value.get("k_h", 0.0), value.get("k_c", 0.0), value.get("k_t", 0.0)
+        exponent = -mu * lengths.material
+        if k_h != 0.0 or k_t != 0.0:
+            exponent -= (k_h - k_t) * lengths.hole
+        if k_c != 0.0:
+            exponent -= k_c * lengths.canal
+        if k_t != 0.0:
+            exponent -= k_t * lengths.tunnel
+        t = np.exp(exponent)
         sigma = piece.blur_sigma_px
         if not jacobian:
             image = t.reshape(self.shape)
             if sigma > 0:
                 image = cv2.GaussianBlur(image, (0, 0), sigma)
             return image[self.mask], None
-        stack = np.empty((t.size, 7))
+        jl = lengths.jacobian
+        n_cols = 7 + len(names)
+        stack = np.empty((t.size, n_cols))
         stack[:, 0] = t
-        stack[:, 1:] = (-piece.mu_per_mm * t)[:, None] * dlength
-        stack = stack.reshape(*self.shape, 7)
-        if sigma > 0:
-            stack = cv2.GaussianBlur(stack, (0, 0), sigma)
+        stack[:, 1:7] = -mu * jl[:, MATERIAL, :6]
+        if k_h != 0.0 or k_t != 0.0:
+            stack[:, 1:7] -= (k_h - k_t) * jl[:, HOLE, :6]
+        if k_c != 0.0:
+            stack[:, 1:7] -= k_c * jl[:, CANAL, :6]
+        if k_t != 0.0:
+            stack[:, 1:7] -= k_t * jl[:, TUNNEL, :6]
+        columns = {
+            "k_h": -lengths.hole,
+            "k_c": -lengths.canal,
+            "r_c": -k_c * jl[:, CANAL, 6],
+            "k_t": lengths.hole - lengths.tunnel,
+            "h_t": -k_t * jl[:, TUNNEL, 6],
+        }
+        for j, name in enumerate(names):
+            stack[:, 7 + j] = columns[name]
+        stack[:, 1:] *= t[:, None]
+        stack = stack.reshape(*self.shape, n_cols)
+        if sigma > 0:  # the derivatives need no float64 precision: blur them in float32
+            value = cv2.GaussianBlur(stack[:, :, 0], (0, 0), sigma)[self.mask]
+            derivs = cv2.GaussianBlur(stack[:, :, 1:].astype(np.float32), (0, 0), sigma)
+            return value, derivs[self.mask].astype(np.float64)
         inside = stack[self.mask]
         return inside[:, 0], inside[:, 1:]
+
+
+BACKGROUND = {"kind": "poly", "degree": BACKGROUND_DEGREE, "knots": (4, 3)}
+
+
+def _background_basis(s, c, half_s, half_c):
+    """(M, n) basis of the log-background at along/across offsets (px) and the coefficients
+    ``unit`` (n,) of the constant 1."""
+    kind = BACKGROUND["kind"]
+    if kind == "poly":
+        scale = max(half_s, half_c)
+        un, vn = s / scale, c / scale
+        degree = BACKGROUND["degree"]
+        terms = [un**i * vn**j for i in range(degree + 1) for j in range(degree + 1 - i)]
+        unit = np.zeros(len(terms))
+        unit[0] = 1.0
+        return np.ascontiguousarray(np.stack(terms, axis=1)), unit
+    from scipy.interpolate import BSpline
+
+    def design(x, half, n_int):
+        k = 3
+        inner = np.linspace(-half - 1, half + 1, n_int + 1)
+        h = inner[1] - inner[0]
+        t = np.r_[inner[0] - h * np.arange(k, 0, -1), inner, inner[-1] + h * np.arange(1, k + 1)]
+        return BSpline.design_matrix(x, t, k).toarray()
+
+    bs = design(s, half_s, BACKGROUND["knots"][0])
+    bc = design(c, half_c, BACKGROUND["knots"][1])
+    basis = (bs[:, :, None] * bc[:, None, :]).reshape(len(s), -1)
+    keep = basis.max(0) > 1e-3
+    basis = basis[:, keep]
+    return np.ascontiguousarray(basis), np.ones(basis.shape[1])
 
 
 @dataclass(frozen=True)
@@ -164,6 +278,7 @@ class PieceFit:
     background: np.ndarray
     iterations: int
     normal_matrix: np.ndarray
+    extras: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def moved(xray_from_hole: np.ndarray, step: np.ndarray) -> np.ndarray:
@@ -174,17 +289,54 @@ def moved(xray_from_hole: np.ndarray, step: np.ndarray) -> np.ndarray:
     return out
 
 
-def _evaluate(roi: Roi, pose: np.ndarray, beta: np.ndarray, piece: PieceModel, jacobian: bool):
-    t, dt = roi.transmission(pose, piece, jacobian=jacobian)
+def _evaluate(roi: Roi, state: _State, piece: PieceModel, jacobian: bool):
+    """(weighted residuals (M,), their Jacobian (M, n) or None, cost in noise variances).
+
+    ``NOISE_MODEL`` ``"poisson"``: the cost is the Poisson deviance of the grey levels over the
+    gain, ``2 sum(x log(x / m) - (x - m)) / g``; the residuals ``(m - x) / sqrt(g m)`` and their
+    Jacobian (weights frozen) give the Fisher-scoring step.  ``"sqrt"``: least squares of
+    ``sqrt(m) - sqrt(x)`` over the noise of sqrt(grey).
+    """
+    t, dt = roi.transmission(state.pose, piece, state.extras, jacobian=jacobian)
     t = np.maximum(t, 1e-12)
-    bg = np.exp(np.clip(roi.basis @ beta, -50.0, 50.0))
-    m = np.sqrt(bg * t)
+    bg = np.exp(np.clip(roi.basis @ state.beta + roi.offset, -50.0, 50.0))
+    m = bg * t
+    n = 6 + state.extras.size
+    if NOISE_MODEL == "sqrt":
+        root = np.sqrt(m)
+        r = (root - roi.observed) / roi.noise
+        cost = float(r @ r)
+        if not jacobian:
+            return r, None, cost
+        scale = 0.5 * root / roi.noise
+        jac = np.empty((m.size, n + state.beta.size))
+        jac[:, :n] = (scale / t)[:, None] * dt
+        jac[:, n:] = scale[:, None] * roi.basis
+        return r, jac, cost
+    x = roi.counts
+    cost = 2.0 * (roi._x_log_x - float(x @ np.log(m)) + float(m.sum() - x.sum())) / roi.gain
+    w = 1.0 / np.sqrt(roi.gain * m)
+    r = (m - x) * w
     if not jacobian:
-        return m - roi.observed, None
-    jac = np.empty((m.size, 6 + beta.size))
-    jac[:, :6] = (0.5 * m / t)[:, None] * dt
-    jac[:, 6:] = (0.5 * m)[:, None] * roi.basis
-    return m - roi.observed, jac
+        return r, None, cost
+    jac = np.empty((m.size, n + state.beta.size))
+    jac[:, :n] = (w * bg)[:, None] * dt
+    jac[:, n:] = (w * m)[:, None] * roi.basis
+    return r, jac, cost
+
+
+@dataclass(frozen=True)
+class _State:
+    pose: np.ndarray
+    extras: np.ndarray
+    beta: np.ndarray
+
+    def stepped(self, step: np.ndarray, bounds: list[tuple[float, float]]) -> _State:
+        n = 6 + self.extras.size
+        extras = self.extras + step[6:n]
+        for j, (lo, hi) in enumerate(bounds):
+            extras[j] = min(max(extras[j], lo), hi)
+        return _State(moved(self.pose, step[:6]), extras, self.beta + step[n:])
 
 
 def initial_background(roi: Roi, pose: np.ndarray, piece: PieceModel) -> np.ndarray:
@@ -192,9 +344,7 @@ def initial_background(roi: Roi, pose: np.ndarray, piece: PieceModel) -> np.ndar
     t0, _ = roi.transmission(pose, piece)
     bright = t0 > 0.5
     level = np.median(roi.observed[bright] ** 2) if np.any(bright) else np.median(roi.observed**2)
-    beta = np.zeros(roi.basis.shape[1])
-    beta[0] = np.log(max(level, 1.0))  # the basis' constant term
-    return beta
+    return np.log(max(level, 1.0)) * roi.unit  # basis @ unit = 1
 
 
 def fit_piece(
@@ -213,9 +363,11 @@ def fit_piece(
     """
     pose = np.asarray(start, dtype=np.float64).copy()
     beta = initial_background(roi, pose, piece) if background is None else background.copy()
-    r, jac = _evaluate(roi, pose, beta, piece, True)
-    cost = float(r @ r)
-    enough = STOP_DECREASE_NOISE_VAR * max(roi.noise, 1e-6) ** 2
+    state = _State(pose, initial_extras(piece), beta)
+    limits = extra_bounds(piece)
+    bounds = [limits[name] for name in extra_names()]
+    r, jac, cost = _evaluate(roi, state, piece, True)
+    enough = STOP_DECREASE_NOISE_VAR
     lam = 1e-3
     iterations = 1
     while iterations < max_iterations:
@@ -229,21 +381,23 @@ def fit_piece(
             except np.linalg.LinAlgError:
                 lam *= 10.0
                 continue
-            trial_pose = moved(pose, step[:6])
-            trial_beta = beta + step[6:]
-            r_new, _ = _evaluate(roi, trial_pose, trial_beta, piece, False)
+            predicted = -(2.0 * g @ step + step @ a @ step)  # the Gauss-Newton model's gain
+            if predicted < 0.5 * enough:
+                break  # converged: no step can gain enough
+            trial = state.stepped(step, bounds)
+            _, _, new_cost = _evaluate(roi, trial, piece, False)
             iterations += 1
-            new_cost = float(r_new @ r_new)
             if new_cost < cost:
                 decrease = cost - new_cost
-                pose, beta, cost = trial_pose, trial_beta, new_cost
-                lam = max(lam / 3.0, 1e-9)
+                state, cost = trial, new_cost
+                lam = max(lam / 3.0, LAMBDA_MIN)
                 break
-            lam *= 4.0
+            lam *= 10.0
         if decrease < enough:
             break
-        r, jac = _evaluate(roi, pose, beta, piece, True)
-    rms = float(np.sqrt(cost / r.size))
-    chi = rms / roi.noise if roi.noise > 0 else np.inf
+        r, jac, cost = _evaluate(roi, state, piece, True)
+    chi = float(np.sqrt(np.mean(r**2)))  # Pearson (or sqrt-domain) residual RMS: 1 if it fits
     normal = jac[:, :6].T @ jac[:, :6]
-    return PieceFit(pose, cost, chi, int(r.size), beta, iterations, normal)
+    return PieceFit(
+        state.pose, cost, chi, int(r.size), state.beta, iterations, normal, state.extras
+    )

@@ -1,21 +1,30 @@
 """The nail design's projection around one hole, and its derivatives with respect to the pose.
 
-The modelled piece is a straight cylinder of the nail's radius ``R`` and half-length ``H`` along
-``hole`` x, minus the hole's cylinder of radius ``r`` along ``hole`` z (through the whole nail;
-its caps lie outside the nail and never count).  For each X-ray ray (from the source, the
-``xray`` origin, along a unit direction ``d``) :func:`piece_lengths` gives the length ``L`` (mm)
-of the ray inside the piece and, optionally, ``dL/d(tau, omega)``: the derivative for a rigid
-motion of the piece by a translation ``tau`` (mm, ``xray`` axes) and a rotation ``omega`` (rad,
-``xray`` axes) about the hole centre, i.e. ``R <- exp(omega) R, p <- p + tau`` for
-``xray_from_hole = [R p]``.
+The modelled piece, in the ``hole`` frame (z the hole axis, x along the nail):
+
+- the nail: a cylinder of radius ``R`` along x, capped at ``|x| <= H``;
+- the hole: a cylinder of radius ``r`` along z through it;
+- optionally the *canal*, an open cylinder of radius ``rc >= R`` along x around the nail, and
+  the *tunnel*, the hole's cylinder continued to ``|z| <= ht`` beyond the nail: two places whose
+  filling may differ from the surrounding bone, which the smooth background cannot follow (the
+  canal of a long bone; a hole's line of sight where the bone along it differs).
+
+For each X-ray ray (from the source, the ``xray`` origin, along a unit direction ``d``)
+:func:`piece_lengths` gives four lengths (mm): in the nail's material (the nail minus its hole),
+in the hole within the nail, the canal's chord (the nail included) and the tunnel's chord (the
+hole within the nail included) and, optionally, their derivatives for a rigid motion of the
+piece by a translation ``tau`` (mm, ``xray`` axes) and a rotation ``omega`` (rad, ``xray`` axes)
+about the hole centre, i.e. ``R <- exp(omega) R, p <- p + tau`` for ``xray_from_hole = [R p]``,
+and, for the canal and the tunnel, in ``rc`` and ``ht``.
 
 The derivative comes from the surfaces: where a ray enters or leaves through a surface of unit
 normal ``n`` at the local point ``q``, the entry/exit parameter ``t`` moves by
 ``(n . (tau' + omega' x q)) / (n . d')`` for the motion expressed in the local frame (primes), which
-is ``R n / (n . d')`` for ``tau`` and ``R (q x n) / (n . d')`` for ``omega``.  ``L`` is the nail's
-chord minus its overlap with the hole's chord, so its derivative adds and subtracts the active
-ends' derivatives.  The ray lengths agree with ``models.raycast`` (``cylinder_interval`` and
-``difference_length``), the twin renderer's core, to rounding (``tests/navigation/recovery``).
+is ``R n / (n . d')`` for ``tau`` and ``R (q x n) / (n . d')`` for ``omega``; a surface moved along
+its normal by ``s`` moves ``t`` by ``s / (n . d')``.  Each length is a difference of ends, so its
+derivative adds and subtracts the active ends' derivatives.  The nail and hole lengths agree with
+``models.raycast`` (``cylinder_interval`` and ``difference_length``), the twin renderer's core, to
+rounding (``tests/navigation/recovery/test_projection.py``).
 
 The kernel is compiled with numba (cached); rays are (N, 3) float64 in the ``xray`` frame.
 """
@@ -23,17 +32,20 @@ The kernel is compiled with numba (cached); rays are (N, 3) float64 in the ``xra
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
-__all__ = ["piece_lengths"]
+__all__ = ["CANAL", "HOLE", "MATERIAL", "TUNNEL", "PieceLengths", "piece_lengths"]
 
+MATERIAL, HOLE, CANAL, TUNNEL = 0, 1, 2, 3  # rows of the lengths
+_SIZE = 6  # the derivative column for the canal's radius / the tunnel's half-length
 _GRAZING = 1e-9  # |n . d| (unit n) below this: the ray grazes the surface; its end does not move
 
 
 @numba.njit(cache=True, inline="always")
-def _cylinder(o0, o1, d0, d1, radius):
+def _disc(o0, o1, d0, d1, radius):
     """Entry and exit of the 2-D ray ``o + t d`` in the disc of ``radius`` (inf, -inf: a miss)."""
     a = d0 * d0 + d1 * d1
     if a <= 0.0:
@@ -51,90 +63,129 @@ def _cylinder(o0, o1, d0, d1, radius):
 
 
 @numba.njit(cache=True, inline="always")
-def _add_end(out, i, sign, norm, n0, n1, n2, q0, q1, q2, d0, d1, d2):
-    """out[i] += sign * [n, q x n] / (n . d) (local frame) for an interval end on a surface of
-    normal ``n`` (any length; ``norm`` its length, for the grazing test) at ``q``."""
-    nd = n0 * d0 + n1 * d1 + n2 * d2
-    if abs(nd) < _GRAZING * norm:
+def _slab(o, d, half):
+    """Entry and exit of the 1-D ray ``o + t d`` in ``|x| <= half``."""
+    if d == 0.0:
+        if abs(o) <= half:
+            return -math.inf, math.inf
+        return math.inf, -math.inf
+    t1 = (-half - o) / d
+    t2 = (half - o) / d
+    return min(t1, t2), max(t1, t2)
+
+
+@numba.njit(cache=True, inline="always")
+def _add(jac, i, row, sign, kind, size, t, o, d, sized=False):
+    """``jac[i, row] += sign * d t / d(tau, omega, size)`` for an end at ``t`` on a surface.
+
+    ``kind``: 0 the side of a cylinder along x (normal (0, y, z), radius ``size``), 1 the side of
+    one along z (normal (x, y, 0)), 2 a cap ``x = +-size``, 3 a cap ``z = +-size``.  The size
+    column gets ``d t / d size`` when ``sized`` (the surface moves along its outward normal).
+    """
+    q0, q1, q2 = o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]
+    n0, n1, n2 = 0.0, 0.0, 0.0
+    if kind == 0:
+        n1, n2 = q1 / size, q2 / size
+    elif kind == 1:
+        n0, n1 = q0 / size, q1 / size
+    elif kind == 2:
+        n0 = 1.0 if q0 > 0.0 else -1.0
+    else:
+        n2 = 1.0 if q2 > 0.0 else -1.0
+    nd = n0 * d[0] + n1 * d[1] + n2 * d[2]
+    if abs(nd) < _GRAZING:
         return
     f = sign / nd
-    out[i, 0] += f * n0
-    out[i, 1] += f * n1
-    out[i, 2] += f * n2
-    out[i, 3] += f * (q1 * n2 - q2 * n1)
-    out[i, 4] += f * (q2 * n0 - q0 * n2)
-    out[i, 5] += f * (q0 * n1 - q1 * n0)
-
-
-@numba.njit(cache=True, inline="always")
-def _add_nail_end(out, i, sign, t, side, o, d, nail_radius):
-    """The derivative of a nail-interval end: on the side (normal (0, y, z)) or a cap (+-x)."""
-    q0, q1, q2 = o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]
-    if side:
-        _add_end(out, i, sign, nail_radius, 0.0, q1, q2, q0, q1, q2, d[0], d[1], d[2])
-    else:
-        _add_end(out, i, sign, 1.0, 1.0 if q0 > 0 else -1.0, 0.0, 0.0, q0, q1, q2, d[0], d[1], d[2])
-
-
-@numba.njit(cache=True, inline="always")
-def _add_hole_end(out, i, sign, t, o, d, hole_radius):
-    q0, q1, q2 = o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]
-    _add_end(out, i, sign, hole_radius, q0, q1, 0.0, q0, q1, q2, d[0], d[1], d[2])
+    jac[i, row, 0] += f * n0
+    jac[i, row, 1] += f * n1
+    jac[i, row, 2] += f * n2
+    jac[i, row, 3] += f * (q1 * n2 - q2 * n1)
+    jac[i, row, 4] += f * (q2 * n0 - q0 * n2)
+    jac[i, row, 5] += f * (q0 * n1 - q1 * n0)
+    if sized:
+        jac[i, row, _SIZE] += f
 
 
 @numba.njit(cache=True)
-def _lengths(dirs, rot, pos, nail_radius, half_length, hole_radius, want_jacobian, length, jac):
-    n = dirs.shape[0]
-    # the source in the local frame: o = -R^T p
+def _lengths(dirs, rot, pos, sizes, want_jacobian, out, jac):
+    """``sizes = (R, H, r, rc, ht)``; ``out`` (N, 4) lengths, ``jac`` (N, 4, 7) derivatives."""
+    nail_r, half, hole_r, canal_r, tunnel_h = sizes[0], sizes[1], sizes[2], sizes[3], sizes[4]
     o = np.empty(3)
-    for k in range(3):
+    for k in range(3):  # the source in the local frame: o = -R^T p
         o[k] = -(rot[0, k] * pos[0] + rot[1, k] * pos[1] + rot[2, k] * pos[2])
     d = np.empty(3)
-    for i in range(n):
+    for i in range(dirs.shape[0]):
         for k in range(3):
             d[k] = rot[0, k] * dirs[i, 0] + rot[1, k] * dirs[i, 1] + rot[2, k] * dirs[i, 2]
+        for row in range(4):
+            out[i, row] = 0.0
         if want_jacobian:
-            for k in range(6):
-                jac[i, k] = 0.0
-        # the nail: side (y, z) within the caps |x| <= half_length
-        nn, nf = _cylinder(o[1], o[2], d[1], d[2], nail_radius)
-        side_near, side_far = True, True
-        if d[0] != 0.0:
-            t1 = (-half_length - o[0]) / d[0]
-            t2 = (half_length - o[0]) / d[0]
-            cn, cf = min(t1, t2), max(t1, t2)
-            if cn > nn:
-                nn, side_near = cn, False
-            if cf < nf:
-                nf, side_far = cf, False
-        elif abs(o[0]) > half_length:
-            nf = -math.inf
-        if not nf > nn:
-            length[i] = 0.0
-            continue
-        total = nf - nn
-        if want_jacobian:
-            _add_nail_end(jac, i, 1.0, nf, side_far, o, d, nail_radius)
-            _add_nail_end(jac, i, -1.0, nn, side_near, o, d, nail_radius)
-        hn, hf = _cylinder(o[0], o[1], d[0], d[1], hole_radius)
-        lo, hi = max(nn, hn), min(nf, hf)
-        if hi > lo:
-            total -= hi - lo
+            for row in range(4):
+                for k in range(7):
+                    jac[i, row, k] = 0.0
+        if canal_r > 0.0:
+            kn, kf = _disc(o[1], o[2], d[1], d[2], canal_r)
+            if kf > kn:
+                out[i, CANAL] = kf - kn
+                if want_jacobian:
+                    _add(jac, i, CANAL, 1.0, 0, canal_r, kf, o, d, True)
+                    _add(jac, i, CANAL, -1.0, 0, canal_r, kn, o, d, True)
+        # the hole's cylinder (open) and the tunnel (it, capped at |z| <= ht)
+        hn, hf = _disc(o[0], o[1], d[0], d[1], hole_r)
+        if tunnel_h > 0.0 and hf > hn:
+            zn, zf = _slab(o[2], d[2], tunnel_h)
+            tn, tf = max(hn, zn), min(hf, zf)
+            if tf > tn:
+                out[i, TUNNEL] = tf - tn
+                if want_jacobian:
+                    _add(jac, i, TUNNEL, 1.0, 1 if hf < zf else 3, hole_r, tf, o, d, hf >= zf)
+                    _add(jac, i, TUNNEL, -1.0, 1 if hn > zn else 3, hole_r, tn, o, d, hn <= zn)
+        # the nail: side (y, z) within the caps |x| <= half
+        nn, nf = _disc(o[1], o[2], d[1], d[2], nail_r)
+        cn, cf = _slab(o[0], d[0], half)
+        near_kind = 0 if nn >= cn else 2
+        far_kind = 0 if nf <= cf else 2
+        nn, nf = max(nn, cn), min(nf, cf)
+        if nf > nn:
+            lo, hi = max(nn, hn), min(nf, hf)
+            overlap = hi - lo if hi > lo else 0.0
+            out[i, MATERIAL] = nf - nn - overlap
+            out[i, HOLE] = overlap
             if want_jacobian:
-                if hf < nf:
-                    _add_hole_end(jac, i, -1.0, hf, o, d, hole_radius)
-                else:
-                    _add_nail_end(jac, i, -1.0, nf, side_far, o, d, nail_radius)
-                if hn > nn:
-                    _add_hole_end(jac, i, 1.0, hn, o, d, hole_radius)
-                else:
-                    _add_nail_end(jac, i, 1.0, nn, side_near, o, d, nail_radius)
-        length[i] = total
+                size_far = nail_r if far_kind == 0 else half
+                size_near = nail_r if near_kind == 0 else half
+                _add(jac, i, MATERIAL, 1.0, far_kind, size_far, nf, o, d)
+                _add(jac, i, MATERIAL, -1.0, near_kind, size_near, nn, o, d)
+                if overlap > 0.0:
+                    for sign, row in ((1.0, HOLE), (-1.0, MATERIAL)):
+                        if hf < nf:
+                            _add(jac, i, row, sign, 1, hole_r, hf, o, d)
+                        else:
+                            _add(jac, i, row, sign, far_kind, size_far, nf, o, d)
+                        if hn > nn:
+                            _add(jac, i, row, -sign, 1, hole_r, hn, o, d)
+                        else:
+                            _add(jac, i, row, -sign, near_kind, size_near, nn, o, d)
         if want_jacobian:  # local [n, q x n] / (n . d) -> xray axes: each 3-block rotated by R
-            for block in (0, 3):
-                a, b, c = jac[i, block], jac[i, block + 1], jac[i, block + 2]
-                for k in range(3):
-                    jac[i, block + k] = rot[k, 0] * a + rot[k, 1] * b + rot[k, 2] * c
+            for row in range(4):
+                for block in (0, 3):
+                    a, b, c = jac[i, row, block], jac[i, row, block + 1], jac[i, row, block + 2]
+                    for k in range(3):
+                        jac[i, row, block + k] = rot[k, 0] * a + rot[k, 1] * b + rot[k, 2] * c
+
+
+class PieceLengths(NamedTuple):
+    """Per ray (N,): lengths in the nail's material, in the hole within the nail, the canal's
+    chord and the tunnel's chord, mm; ``jacobian`` (N, 4, 7) or None: for each length (in that
+    order) its derivatives in ``(tau_x, tau_y, tau_z, omega_x, omega_y, omega_z)`` (mm/mm,
+    mm/rad) and in the canal's radius (canal) or the tunnel's half-length (tunnel), mm/mm (the
+    size column of the nail and hole rows is not meaningful)."""
+
+    material: np.ndarray
+    hole: np.ndarray
+    canal: np.ndarray
+    tunnel: np.ndarray
+    jacobian: np.ndarray | None
 
 
 def piece_lengths(
@@ -144,8 +195,10 @@ def piece_lengths(
     half_length_mm: float,
     hole_radius_mm: float,
     jacobian: bool = False,
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """Ray lengths through the nail piece minus its hole, and their pose derivatives.
+    canal_radius_mm: float = 0.0,
+    tunnel_half_mm: float = 0.0,
+) -> PieceLengths:
+    """Ray lengths through the nail piece, its hole, the canal and the tunnel, and derivatives.
 
     Parameters
     ----------
@@ -157,29 +210,25 @@ def piece_lengths(
         The piece: nail radius, half-length along hole x, hole radius, mm.
     jacobian : bool
         Also return the derivatives.
+    canal_radius_mm, tunnel_half_mm : float
+        The canal's radius and the tunnel's half-length (0: none, its length is 0), mm.
 
     Returns
     -------
-    length : (N,) ndarray
-        mm.
-    jac : (N, 6) ndarray or None
-        ``dL / d(tau_x, tau_y, tau_z, omega_x, omega_y, omega_z)``, mm/mm and mm/rad, for the
-        motion in ``xray`` axes about the hole centre (see the module docstring).
+    PieceLengths
+        See the class; the motion is in ``xray`` axes about the hole centre (module docstring).
     """
     dirs = np.ascontiguousarray(dirs, dtype=np.float64)
     rot = np.ascontiguousarray(xray_from_hole[:3, :3], dtype=np.float64)
     pos = np.ascontiguousarray(xray_from_hole[:3, 3], dtype=np.float64)
-    length = np.empty(dirs.shape[0])
-    jac = np.empty((dirs.shape[0], 6)) if jacobian else np.empty((1, 6))
-    _lengths(
-        dirs,
-        rot,
-        pos,
-        float(nail_radius_mm),
-        float(half_length_mm),
-        float(hole_radius_mm),
-        jacobian,
-        length,
-        jac,
+    sizes = np.array(
+        [nail_radius_mm, half_length_mm, hole_radius_mm, canal_radius_mm, tunnel_half_mm],
+        dtype=np.float64,
     )
-    return length, (jac if jacobian else None)
+    n = dirs.shape[0]
+    out = np.empty((n, 4))
+    jac = np.empty((n, 4, 7)) if jacobian else np.empty((1, 4, 7))
+    _lengths(dirs, rot, pos, sizes, jacobian, out, jac)
+    return PieceLengths(
+        out[:, MATERIAL], out[:, HOLE], out[:, CANAL], out[:, TUNNEL], jac if jacobian else None
+    )

@@ -35,24 +35,43 @@ def test_lengths_agree_with_the_renderer_core():
     n_near, n_far = cylinder_interval(o[:, axis_x], d[:, axis_x], R_NAIL, HALF)
     h_near, h_far = cylinder_interval(o, d, R_HOLE, 2 * R_NAIL)
     expected = difference_length(n_near[None], n_far[None], h_near[None], h_far[None])
-    length, _ = piece_lengths(dirs, pose, R_NAIL, HALF, R_HOLE)
+    lengths = piece_lengths(dirs, pose, R_NAIL, HALF, R_HOLE, tunnel_half_mm=2 * R_NAIL)
     assert np.count_nonzero(expected) > 5000 and np.count_nonzero(expected == 0) > 1000
-    np.testing.assert_allclose(length, expected, atol=1e-9)
+    np.testing.assert_allclose(lengths.material, expected, atol=1e-9)
+    # the hole within the nail and the tunnel (the hole's cylinder capped at 11 mm)
+    whole = cylinder_interval(o[:, axis_x], d[:, axis_x], R_NAIL, HALF)
+    nail_chord = np.maximum(whole[1] - whole[0], 0.0)
+    np.testing.assert_allclose(lengths.hole, nail_chord - expected, atol=1e-9)
+    np.testing.assert_allclose(lengths.tunnel, np.maximum(h_far - h_near, 0.0), atol=1e-9)
 
 
-def test_pose_derivatives_match_central_differences():
+def _all(dirs, pose, canal=6.0, tunnel=9.0):
+    lengths = piece_lengths(dirs, pose, R_NAIL, HALF, R_HOLE, False, canal, tunnel)
+    return np.stack([lengths.material, lengths.hole, lengths.canal, lengths.tunnel], axis=1)
+
+
+def test_derivatives_match_central_differences():
     pose, dirs = _pose(), _rays()
-    _, jac = piece_lengths(dirs, pose, R_NAIL, HALF, R_HOLE, jacobian=True)
+    jac = piece_lengths(dirs, pose, R_NAIL, HALF, R_HOLE, True, 6.0, 9.0).jacobian
     eps = 1e-6
+    columns = []
     for k in range(6):
         e = np.zeros(6)
         e[k] = eps
-        plus, _ = piece_lengths(dirs, moved(pose, e), R_NAIL, HALF, R_HOLE)
-        minus, _ = piece_lengths(dirs, moved(pose, -e), R_NAIL, HALF, R_HOLE)
-        numeric = (plus - minus) / (2 * eps)
-        # rays within eps of grazing a surface differ; every other ray agrees
-        close = np.abs(numeric - jac[:, k]) < 1e-4 * (1.0 + np.abs(numeric))
-        assert np.count_nonzero(~close) <= 10, k
+        columns.append((_all(dirs, moved(pose, e)) - _all(dirs, moved(pose, -e))) / (2 * eps))
+    canal = (_all(dirs, pose, 6.0 + eps) - _all(dirs, pose, 6.0 - eps))[:, 2] / (2 * eps)
+    tunnel = (_all(dirs, pose, 6.0, 9.0 + eps) - _all(dirs, pose, 6.0, 9.0 - eps))[:, 3]
+    for row in range(4):
+        for k in range(7):
+            if k < 6:
+                numeric = columns[k][:, row]
+            elif row in (2, 3):
+                numeric = canal if row == 2 else tunnel / (2 * eps)
+            else:
+                continue
+            # rays within eps of grazing a surface differ; every other ray agrees
+            close = np.abs(numeric - jac[:, row, k]) < 1e-4 * (1.0 + np.abs(numeric))
+            assert np.count_nonzero(~close) <= 10, (row, k)
 
 
 def test_fit_recovers_a_moved_pose_from_a_noise_free_roi():
@@ -66,13 +85,13 @@ def test_fit_recovers_a_moved_pose_from_a_noise_free_roi():
     image = np.full((1024, 1024), 3000.0)
     scale = K[0, 0] / truth[2, 3]
     roi = Roi(image, K, centre, along, 9.0 * scale, 7.5 * scale)
-    t, _ = roi.transmission(truth, piece)
+    t, _ = roi.transmission(truth, piece, np.array([-0.03, 11.0]))  # the twin's tunnel
     counts = np.full(roi.shape, 3000.0)
     counts[roi.mask] = 3000.0 * t
     box = roi.box
     image[box[0] : box[1], box[2] : box[3]] = counts
     roi = Roi(image, K, centre, along, 9.0 * scale, 7.5 * scale)
-    roi.noise = 1.0  # noise-free: the stopping rule in units of a nominal noise
+    roi.noise, roi.gain = 1.0, 4.0  # noise-free: the cost in units of a nominal noise
     start = moved(truth, np.array([0.3, -0.2, 5.0, 0.02, -0.015, 0.01]))
     fit = fit_piece(roi, start, piece)
     angle = np.degrees(np.arccos(min(abs(fit.xray_from_hole[:3, 2] @ truth[:3, 2]), 1.0)))
