@@ -31,27 +31,28 @@ def _warm(scenario: Scenario, method: str) -> None:
     run_trial(scenario, method, seed=WARMUP_SEED)
 
 
-def _trial_s(scenario: Scenario, method: str, seed: int) -> float:
-    """Wall time of one trial in a worker, seconds."""
+def _trial_s(scenario: Scenario, method: str, seed: int) -> tuple[float, float]:
+    """Wall and CPU time of one trial in a worker, seconds."""
     from sim.procedure.trial import run_trial
 
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     run_trial(scenario, method, seed=seed)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
 def loop_rate(scenario: Scenario, method: str, workers: int, trials: int) -> dict:
     """Trials per second of ``workers`` warmed workers over ``trials`` trials, and the per-trial
-    wall times (s)."""
+    wall and CPU times (s)."""
     pool = process_pool(workers, _warm, (scenario, method))
     try:
         start = time.perf_counter()
         futures = [pool.submit(_trial_s, scenario, method, seed) for seed in range(trials)]
-        per_trial = [f.result() for f in cf.as_completed(futures)]
+        times = [f.result() for f in cf.as_completed(futures)]
         elapsed = time.perf_counter() - start
     finally:
         pool.shutdown()
-    return {"trials_per_s": trials / elapsed, "elapsed_s": elapsed, "per_trial_s": per_trial}
+    wall, cpu = zip(*times, strict=True)
+    return {"trials_per_s": trials / elapsed, "elapsed_s": elapsed, "wall_s": wall, "cpu_s": cpu}
 
 
 def bench_loop(
@@ -60,9 +61,11 @@ def bench_loop(
     """Closed-loop throughput of the default scenario (or ``scenario``) with ``method``.
 
     Returns ``loop_trials_per_s`` (one worker), ``loop_trials_per_s_2_workers``,
-    ``loop_speedup_2_workers`` and the context (method, trials, median trial time in s, CPUs,
-    load average).  ``oracle`` by default: it always completes the whole loop, so every timed
-    trial does the same work (calibration, imaging, guidance, surgeon and scoring)."""
+    ``loop_speedup_2_workers`` and the context: method, trials, median wall and CPU time of a
+    trial in s (CPU time that does not grow on 2 workers means the workers do not slow each
+    other but for the cores they share), CPUs and load average.  ``oracle`` by default: it
+    always completes the whole loop, so every timed trial does the same work (imaging,
+    guidance, surgeon and scoring on the calibrated, registered set-up)."""
     case = load_scenario(scenario)
     load_before = os.getloadavg()[0]
     one = loop_rate(case, method, 1, trials_per_worker)
@@ -71,8 +74,10 @@ def bench_loop(
         "loop_trials_per_s": one["trials_per_s"],
         "loop_trials_per_s_2_workers": two["trials_per_s"],
         "loop_speedup_2_workers": two["trials_per_s"] / one["trials_per_s"],
-        "loop_trial_median_s": float(np.median(one["per_trial_s"])),
-        "loop_trial_median_s_2_workers": float(np.median(two["per_trial_s"])),
+        "loop_trial_median_s": float(np.median(one["wall_s"])),
+        "loop_trial_median_s_2_workers": float(np.median(two["wall_s"])),
+        "loop_trial_cpu_median_s": float(np.median(one["cpu_s"])),
+        "loop_trial_cpu_median_s_2_workers": float(np.median(two["cpu_s"])),
         "loop_method": method,
         "loop_trials_per_worker": trials_per_worker,
         "loop_cpu_count": os.cpu_count() or 0,
