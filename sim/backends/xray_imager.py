@@ -7,10 +7,9 @@ import numpy as np
 
 from hardware.interface import Clock, XrayShot
 from models.carm import XrayExposure
-from models.materials import load_attenuation_table
 from sim.scene import Scene
 from sim.xray.detector import expose
-from sim.xray.render import XrayRenderer
+from sim.xray.render import shared_renderer
 
 
 class SimXrayImager:
@@ -27,9 +26,7 @@ class SimXrayImager:
     ) -> None:
         self.scene, self.data, self.exposure = scene, data, exposure
         self.rng, self.clock = rng, clock
-        self.renderer = XrayRenderer(
-            scene.parts.carm, load_attenuation_table(), distortion=exposure.distortion
-        )
+        self.renderer = shared_renderer(scene.parts.carm, exposure.distortion)
         self.n_shots = 0
 
     def warm_up(self) -> None:

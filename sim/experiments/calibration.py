@@ -15,7 +15,6 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from models.carm import XrayExposure
-from models.materials import load_attenuation_table
 from models.scenario import Scenario
 from navigation.calibration.procedure import PlateShot, calibrate_from_plate_shots
 from navigation.calibration.refine import project
@@ -27,7 +26,7 @@ from sim.scene.state import place_mocap, world_from_body
 from sim.scene.tracker import world_from_tracker
 from sim.xray.detector import expose
 from sim.xray.distortion import distort
-from sim.xray.render import XrayRenderer, world_from_xray
+from sim.xray.render import XrayRenderer, shared_renderer, world_from_xray
 
 OUT_OF_BEAM_M = (5.0, 5.0, 0.0)
 
@@ -111,9 +110,7 @@ def take_plate_shots(
     xray_pose = world_from_xray(model, data)
     iso = np.array(scene.scenario.carm.isocentre_mm) + [scene.scenario.carm.slide_mm, 0, 0]
     exposure = exposure or scene.scenario.xray
-    renderer = XrayRenderer(
-        scene.parts.carm, load_attenuation_table(), distortion=exposure.distortion
-    )
+    renderer = shared_renderer(scene.parts.carm, exposure.distortion)
     tracker = PoseNoiseTrackerSim(
         model, scene.parts.pose_tracker, world_from_tracker(scene.scenario.tracker), rng
     )

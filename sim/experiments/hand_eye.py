@@ -129,10 +129,23 @@ class Measurements:
     tracker_from_ee_marker: np.ndarray
 
 
+STEREO_FRAMES = 8  # rendered frames averaged per pose (the rig's error is mostly per-pose bias)
+PLATE_AWAY_M = (5.0, -5.0, 0.0)
+# the rendered rig's per-pose triangulation bias (about 1 deg on a 75 mm marker at 1.5 m) shows in
+# the fit's residuals; these limits still catch a marker knocked during the registration
+STEREO_MAX_RMS_MM, STEREO_MAX_RMS_RAD = 3.0, np.radians(2.5)
+
+
 def measure(
     he: HandEyeScene, joints: np.ndarray, protocol: HandEyeProtocol, rng: np.random.Generator
 ) -> tuple[Measurements, mujoco.MjData]:
-    """Visit every joint pose and measure both markers; returns the data at the last pose."""
+    """Visit every joint pose and measure both markers; returns the data at the last pose.
+
+    The run's tracker measures: the pose-noise profile, or the rendered stereo rig (then the
+    plate, which carries the temporary marker's pattern, is put away, and a pose where a marker
+    is not found is left out)."""
+    if he.scene.scenario.tracker.source == "stereo":
+        return _measure_stereo(he, joints, rng)
     scene = he.scene
     data = he.make_data()
     tracker = PoseNoiseTrackerSim(
@@ -154,6 +167,58 @@ def measure(
         ),
         data,
     )
+
+
+def _measure_stereo(
+    he: HandEyeScene, joints: np.ndarray, rng: np.random.Generator
+) -> tuple[Measurements, mujoco.MjData]:
+    from types import SimpleNamespace
+
+    from navigation.guidance import mean_pose
+    from navigation.tracking import CameraTracker, StereoRig
+    from sim.backends.stereo_tracker import MAX_RMS_MM, TOLERANCE_MM
+    from sim.ir.render import IrStereoRenderer
+
+    scene = he.scene
+    data = he.make_data()
+    data.mocap_pos[he.model.body(names.PLATE).mocapid[0]] = PLATE_AWAY_M
+    markers = {"robot": scene.parts.markers["robot"], EE_MARKER_OWNER: he.ee_marker}
+    kept, poses = [], {owner: [] for owner in markers}
+    with IrStereoRenderer(SimpleNamespace(model=he.model)) as ir:
+        camera = _RenderedCamera(ir, data, rng)
+        rig = StereoRig.from_camera(scene.parts.stereo_camera)
+        tracker = CameraTracker(
+            camera, rig, markers, max_rms_mm=MAX_RMS_MM, tolerance_mm=TOLERANCE_MM
+        )
+        for q in joints:
+            set_robot_joints(he.model, data, q)
+            frames = [tracker.poll() for _ in range(STEREO_FRAMES)]
+            seen = {o: [f.poses[o] for f in frames if o in f.poses] for o in markers}
+            if all(seen.values()):
+                kept.append(q)
+                for owner in markers:
+                    poses[owner].append(mean_pose(seen[owner]))
+    return (
+        Measurements(
+            joints=np.array(kept),
+            tracker_from_robot_marker=np.array(poses["robot"]),
+            tracker_from_ee_marker=np.array(poses[EE_MARKER_OWNER]),
+        ),
+        data,
+    )
+
+
+class _RenderedCamera:
+    """The twin's rendered rig as a ``hardware.interface.StereoCamera``."""
+
+    def __init__(self, renderer, data, rng) -> None:
+        self.renderer, self.data, self.rng = renderer, data, rng
+
+    def grab(self):
+        from hardware.interface import StereoFrame
+
+        frame = self.renderer.render(self.data, self.rng)
+        return StereoFrame(frame.left, frame.right, 0.0, 0.0)
 
 
 def true_robot_marker_from_robot_base(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
@@ -195,11 +260,15 @@ def run_hand_eye(
     he = hand_eye_scene(scenario, protocol.ee_marker)
     joints = registration_joints(he.scene, protocol, rng)
     measured, data = measure(he, joints, protocol, rng)
+    limits = {}
+    if scenario.tracker.source == "stereo":
+        limits = {"max_rms_mm": STEREO_MAX_RMS_MM, "max_rms_rad": STEREO_MAX_RMS_RAD}
     result = calibrate_robot_marker(
         he.scene.parts.robot,
         measured.joints,
         measured.tracker_from_robot_marker,
         measured.tracker_from_ee_marker,
+        **limits,
     )
     truth = true_robot_marker_from_robot_base(he.model, data)
     scores = score(he.scene, result, truth, true_laser_from_ee_marker(he.model, data))

@@ -11,12 +11,14 @@ work; :meth:`XrayRenderer.reference_line_integrals` does the same with the numpy
 
 from __future__ import annotations
 
+import functools
+
 import mujoco
 import numpy as np
 
 from models import raycast
 from models.carm import CArm
-from models.materials import AttenuationTable
+from models.materials import AttenuationTable, load_attenuation_table
 from sim.scene import names
 from sim.units import pose_mm
 from sim.xray import kernel
@@ -32,6 +34,14 @@ def world_from_xray(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """(4, 4) pose of the ``xray`` frame (OpenCV convention) in world, mm: the truth of a shot."""
     cam = model.camera(names.XRAY_CAMERA).id
     return pose_mm(data.cam_xpos[cam], data.cam_xmat[cam]) @ MJCAM_FROM_OPENCV
+
+
+@functools.lru_cache(maxsize=4)
+def shared_renderer(carm: CArm, distortion: bool) -> XrayRenderer:
+    """One renderer per C-arm model and distortion switch for the process, with the catalogue's
+    attenuation table: preparing the rays (the undistortion of every pixel) costs seconds,
+    rendering a shot tens of milliseconds."""
+    return XrayRenderer(carm, load_attenuation_table(), distortion=distortion)
 
 
 class XrayRenderer:
@@ -56,7 +66,7 @@ class XrayRenderer:
         self._tile_ptr = np.concatenate([[0], np.cumsum([len(o) for o in order])])
         self._dirs = np.ascontiguousarray(self.directions.reshape(-1, 3)[self._pixel_index])
         self._t_end = np.ascontiguousarray(self.t_detector.ravel()[self._pixel_index])
-        self._prims: dict[int, PrimitiveTable] = {}
+        self._prims: tuple[mujoco.MjModel, PrimitiveTable] | None = None
 
     def _ideal_normalised(self, distortion: bool) -> np.ndarray:
         v, u = np.mgrid[0 : self.size, 0 : self.size].astype(float)
@@ -67,11 +77,11 @@ class XrayRenderer:
         return xy
 
     def primitives(self, model: mujoco.MjModel) -> PrimitiveTable:
-        """The model's primitive table, built once per model."""
-        key = id(model)
-        if key not in self._prims:
-            self._prims[key] = primitive_table(model, self.table)
-        return self._prims[key]
+        """The model's primitive table, built once per model (the last model's is kept, with a
+        reference to it, so a renderer shared between scenes never mistakes one for another)."""
+        if self._prims is None or self._prims[0] is not model:
+            self._prims = (model, primitive_table(model, self.table))
+        return self._prims[1]
 
     def _placed(self, model: mujoco.MjModel, data: mujoco.MjData):
         prims = self.primitives(model)
