@@ -172,32 +172,27 @@ def measure(
 def _measure_stereo(
     he: HandEyeScene, joints: np.ndarray, rng: np.random.Generator
 ) -> tuple[Measurements, mujoco.MjData]:
-    from types import SimpleNamespace
-
     from navigation.guidance import mean_pose
-    from navigation.tracking import CameraTracker, StereoRig
-    from sim.backends.stereo_tracker import MAX_RMS_MM, TOLERANCE_MM
-    from sim.ir.render import IrStereoRenderer
+    from sim.backends.clock import SimClock
+    from sim.backends.stereo_tracker import rendered_tracker
 
     scene = he.scene
     data = he.make_data()
     data.mocap_pos[he.model.body(names.PLATE).mocapid[0]] = PLATE_AWAY_M
     markers = {"robot": scene.parts.markers["robot"], EE_MARKER_OWNER: he.ee_marker}
+    tracker = rendered_tracker(
+        he.model, data, scene.parts.stereo_camera, markers, rng, SimClock(data)
+    )
     kept, poses = [], {owner: [] for owner in markers}
-    with IrStereoRenderer(SimpleNamespace(model=he.model)) as ir:
-        camera = _RenderedCamera(ir, data, rng)
-        rig = StereoRig.from_camera(scene.parts.stereo_camera)
-        tracker = CameraTracker(
-            camera, rig, markers, max_rms_mm=MAX_RMS_MM, tolerance_mm=TOLERANCE_MM
-        )
-        for q in joints:
-            set_robot_joints(he.model, data, q)
-            frames = [tracker.poll() for _ in range(STEREO_FRAMES)]
-            seen = {o: [f.poses[o] for f in frames if o in f.poses] for o in markers}
-            if all(seen.values()):
-                kept.append(q)
-                for owner in markers:
-                    poses[owner].append(mean_pose(seen[owner]))
+    for q in joints:
+        set_robot_joints(he.model, data, q)
+        frames = [tracker.poll() for _ in range(STEREO_FRAMES)]
+        seen = {o: [f.poses[o] for f in frames if o in f.poses] for o in markers}
+        if all(seen.values()):
+            kept.append(q)
+            for owner in markers:
+                poses[owner].append(mean_pose(seen[owner]))
+    tracker.camera.close()
     return (
         Measurements(
             joints=np.array(kept),
@@ -206,19 +201,6 @@ def _measure_stereo(
         ),
         data,
     )
-
-
-class _RenderedCamera:
-    """The twin's rendered rig as a ``hardware.interface.StereoCamera``."""
-
-    def __init__(self, renderer, data, rng) -> None:
-        self.renderer, self.data, self.rng = renderer, data, rng
-
-    def grab(self):
-        from hardware.interface import StereoFrame
-
-        frame = self.renderer.render(self.data, self.rng)
-        return StereoFrame(frame.left, frame.right, 0.0, 0.0)
 
 
 def true_robot_marker_from_robot_base(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:

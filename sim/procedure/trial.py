@@ -16,6 +16,8 @@ import numpy as np
 
 from hardware.interface import XrayShot
 from models.scenario import Scenario
+from navigation.calibration.hand_eye import HandEyeError
+from navigation.calibration.procedure import CalibrationError
 from navigation.geometry import Axis
 from navigation.guidance import GuidanceController, GuidanceSettings, State, make_recoverer
 from navigation.recovery import Recovery, positioning_aid
@@ -98,7 +100,10 @@ def run_trial(
     start = time.perf_counter()
     twin = twin or Twin(scenario, seed, robot_url=robot_url, tracker=tracker, carm=carm)
     t_setup = time.perf_counter()
-    setup = prepare(twin)
+    try:
+        setup = prepare(twin)
+    except (CalibrationError, HandEyeError) as exc:  # no set-up: the run refuses, says why
+        return _refused_setup(twin, method, str(exc), start)
     setup_ms = 1e3 * (time.perf_counter() - t_setup)
     shots: list = []
     shot_poses: list[np.ndarray] = []
@@ -131,6 +136,26 @@ def run_trial(
         _loop(twin, controller, surgeon, result)
     result.report = _report(result, method, recovery_ms, setup_ms, start)
     return result
+
+
+def _refused_setup(twin: Twin, method: str, reason: str, start: float) -> TrialResult:
+    holes = [
+        {"name": h.name, "angular_error_deg": None, "entry_error_mm": None,
+         "exit_error_mm": None, "sensor_hit": False, "drill_passes": False,
+         "clearance_mm": None, "align_s": None}
+        for h in twin.scene.parts.nail.holes
+    ]  # fmt: skip
+    report = {
+        "status": "refused",
+        "refusal_reason": f"set-up failed: {reason}",
+        "method": method,
+        "seed": twin.scenario.seed,
+        "scenario": twin.scenario.name,
+        "fluoro_shots": 0,
+        "holes": holes,
+        "timings_ms": {"total": 1e3 * (time.perf_counter() - start)},
+    }
+    return TrialResult(report, twin, None, None)  # type: ignore[arg-type]
 
 
 def _loop(twin: Twin, controller: GuidanceController, surgeon: SimSurgeon, result) -> None:
