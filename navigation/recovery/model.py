@@ -31,8 +31,9 @@ Quality per hole: ``chi`` (Pearson residual RMS, the noise level estimated from 
 neighbouring-pixel differences: about 1 for a good fit), ``sign_margin``, ``tilt_deg`` (from the
 ray), ``depth_mm``, ``moved_mm`` (fit vs initial centre), ``n_px``.  Refusals: the
 :func:`check_shot` failures, no band or holes, a ROI leaving the shot, a failed or poor fit
-(``chi > MAX_CHI``), an unresolved mirror ambiguity, and the holes' fitted nail axes disagreeing
-by more than ``MAX_NAIL_AXIS_SPREAD_DEG``.
+(``chi > MAX_CHI``), an unresolved mirror ambiguity, the holes' fitted nail axes disagreeing
+by more than ``MAX_NAIL_AXIS_SPREAD_DEG`` and the fitted holes' spacing off the design's by more
+than ``MAX_SPACING_ERROR_MM`` (a nail of another size).
 
 The shot must be undistorted (or ``distortion`` given, for which the detector step undistorts).
 """
@@ -65,6 +66,9 @@ MIN_SIGN_MARGIN = 25.0  # cost difference (noise variances) needed to pick one o
 SAME_AXIS_DEG = 0.3  # mirror candidates closer than this are one answer
 MAX_NAIL_AXIS_SPREAD_DEG = 3.0
 MAX_MOVE_MM = 3.0  # fitted centre from the detected one, across the ray
+# the fitted hole centres' distance against the design's: a nail of another size (9 mm for
+# 11 mm) fits as this design at another depth, its holes as far off as the depths differ
+MAX_SPACING_ERROR_MM = 1.5
 
 
 def _mu_effective(nail: NailDesign) -> float:
@@ -138,10 +142,19 @@ def recover_model(
         holes = _fit_all(values, K, nail, band, ellipses, initial, blur_sigma_px)
     except RecoveryRefused as refusal:
         return Recovery.refused(METHOD, str(refusal))
-    estimates, worst, fits = holes
+    estimates, worst, fits, _ = holes
     xs = [f.xray_from_hole[:3, 0] for f in fits]
     spread = max(_angle_deg(a, b) for a in xs for b in xs)
     quality = {"max_chi": worst, "nail_axis_spread_deg": spread, "band_width_px": band.width_px}
+    spacing = _spacing_error_mm(nail, estimates)
+    quality["hole_spacing_error_mm"] = spacing
+    if spacing > MAX_SPACING_ERROR_MM:
+        return Recovery.refused(
+            METHOD,
+            f"the fitted holes are {spacing:.1f} mm off the design's spacing: not this nail "
+            "(a nail of other size looks like this one at another depth)",
+            **quality,
+        )
     if worst > MAX_CHI:
         return Recovery.refused(
             METHOD, f"the nail model does not fit: chi {worst:.2f} > {MAX_CHI}", **quality
@@ -168,6 +181,18 @@ def recover_model(
                 **quality,
             )
     return Recovery(METHOD, "ok", tuple(estimates), quality=quality)
+
+
+def _spacing_error_mm(nail: NailDesign, estimates: list[HoleEstimate]) -> float:
+    """Largest difference (mm) between the fitted and the design's distances of hole pairs."""
+    worst = 0.0
+    by_name = {e.name: e.axis_xray.point_mm for e in estimates}
+    for i, a in enumerate(nail.holes):
+        for b in nail.holes[i + 1 :]:
+            design = abs(b.distance_from_tip_mm - a.distance_from_tip_mm)
+            fitted = float(np.linalg.norm(by_name[a.name] - by_name[b.name]))
+            worst = max(worst, abs(fitted - design))
+    return worst
 
 
 def _fit_all(values, K, nail, band, ellipses, initial, sigma):
@@ -255,4 +280,4 @@ def _fit_all(values, K, nail, band, ellipses, initial, sigma):
                 },
             )
         )
-    return estimates, worst, fits
+    return estimates, worst, fits, [roi for roi, _, _, _ in rois]

@@ -116,8 +116,44 @@ def bench_tracking(repeats: int = 50) -> dict:
     }
 
 
+def bench_recovery(shots: int = 4, repeats: int = 5) -> dict:
+    """Hole-axis recovery on rendered 1024x1024 lateral shots (C-arm within +-10 deg, Krettek
+    deformations, no intensifier distortion): the median time per shot of the ``model`` and
+    ``frontoparallel`` methods over ``shots`` shots times ``repeats`` runs each, rendering
+    excluded, and how many of the shots each method answered."""
+    import dataclasses
+
+    from models.catalogue import load_part
+    from navigation.recovery import recover_frontoparallel, recover_model
+    from sim.experiments.recovery import make_cases
+
+    base = load_scenario()
+    base = dataclasses.replace(base, xray=dataclasses.replace(base.xray, distortion=False))
+    cases = make_cases(shots, seed=0, carm_range_deg=10.0, base=base)
+    nail = load_part("nails", base.nail.design)
+    figures: dict = {"recovery_shots": shots, "recovery_repeats": repeats}
+    methods = {
+        "model": lambda case: recover_model(case.image, case.K, nail),
+        "frontoparallel": lambda case: recover_frontoparallel(case.image, case.K, None, nail),
+    }
+    for name, recover in methods.items():
+        times, answered = [], 0
+        recover(cases[0])  # compile and warm the caches
+        for case in cases:
+            for _ in range(repeats):
+                start = time.perf_counter()
+                result = recover(case)
+                times.append(1e3 * (time.perf_counter() - start))
+            answered += int(result.ok)
+        figures[f"recovery_{name}_median_ms"] = float(np.median(times))
+        figures[f"recovery_{name}_p90_ms"] = float(np.percentile(times, 90))
+        figures[f"recovery_{name}_answered"] = answered
+    return figures
+
+
 BENCHES: dict[str, Callable[[], dict]] = {
     "drr": bench_drr,
     "calibration": bench_calibration,
     "tracking": bench_tracking,
+    "recovery": bench_recovery,
 }

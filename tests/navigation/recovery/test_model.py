@@ -75,3 +75,19 @@ def test_wrong_inputs(cases, nail):
         recover_model(cases[0].image, cases[0].K, "t2_femoral_11")
     result = recover_model(cases[0].image.astype(np.float32), cases[0].K, nail)
     assert not result.ok
+
+
+def test_every_adversarial_kind_is_refused_or_right(nail):
+    """One shot of each refusal case (nail out of view, a drill or the robot over a hole, blank,
+    saturated, wrong size, another nail or hole size, a blurred shot): no false positive."""
+    from sim.experiments.recovery import adversarial_cases, axis_errors
+
+    for case in adversarial_cases(seed=2, per_kind=1):
+        result = recover_model(case.image, case.K, nail, size_px=(1024, 1024))
+        if not result.ok:
+            assert result.reason and result.holes == ()
+            continue
+        assert case.truth_xray, f"{case.kind}: answered where there is no nail to see"
+        for hole in result.holes:
+            angle, distance = axis_errors(hole.axis_xray, case.truth_xray[hole.name])
+            assert angle < 1.0 and distance < 1.0, (case.kind, hole.name, angle, distance)

@@ -50,3 +50,14 @@ def test_the_truth_scores_perfectly_and_a_tilted_guess_is_a_false_positive():
     assert score_method(tilted, cases).false_positives() == 4  # ~2.9 deg off, every hole
     refusing = score_method(lambda c: Recovery.refused("none", "not today"), cases)
     assert refusing.refused == 2 and refusing.reasons == ("not today", "not today")
+
+
+def test_adversarial_cases_cover_every_kind_with_truth_where_there_is_a_nail():
+    from sim.experiments.recovery import ADVERSARIAL_KINDS, adversarial_cases
+
+    cases = adversarial_cases(seed=1, per_kind=1)
+    assert [c.kind for c in cases] == list(ADVERSARIAL_KINDS)
+    for case in cases:
+        has_truth = case.kind not in ("out_of_view", "blank", "saturated", "wrong_size")
+        assert bool(case.truth_xray) == has_truth, case.kind
+    assert next(c for c in cases if c.kind == "wrong_size").image.shape == (768, 768)
