@@ -12,7 +12,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede im
 from models.config import ConfigError
 from models.scenario import load_scenario
 
-BENCH_NAMES = ("drr", "tracking", "calibration", "recovery")
+BENCH_NAMES = ("drr", "tracking", "calibration", "recovery", "loop")
 METHODS = ("model", "frontoparallel", "toolcurve", "oracle")
 
 
@@ -72,6 +72,10 @@ def _parser() -> argparse.ArgumentParser:
         help="play the robot firmware over a pty or socket (--port URL [--faults SPEC])",
         add_help=False,
     )
+
+    from sim.experiments.sweep.cli import add_sweep_parser
+
+    add_sweep_parser(sub)
 
     bench = sub.add_parser("bench", help="timing benchmarks (medians), optionally as JSON")
     bench.add_argument("which", nargs="?", default="all", choices=[*BENCH_NAMES, "all"])
@@ -159,12 +163,14 @@ def _register(args: argparse.Namespace) -> int:
 
 def _bench(args: argparse.Namespace) -> int:
     from sim.experiments.bench import BENCHES
+    from sim.experiments.bench_loop import bench_loop
     from sim.experiments.reports import write_json
 
+    benches = {**BENCHES, "loop": bench_loop}
     names = BENCH_NAMES if args.which == "all" else (args.which,)
     figures: dict = {}
     for name in names:
-        figures.update(BENCHES[name]())
+        figures.update(benches[name]())
     for key, value in figures.items():
         print(f"{key}: {value:.4g}" if isinstance(value, float) else f"{key}: {value}")
     if args.json is not None:
