@@ -9,6 +9,7 @@ the ``calibration`` error source off, navigation is given the twin's exact ``K``
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,6 +78,16 @@ def register(scenario: Scenario) -> tuple[np.ndarray, dict]:
         result, scores = run_hand_eye(scenario, seed=scenario.seed)
         _REGISTRATIONS[key] = (result.robot_marker_from_robot_base, scores)
     return _REGISTRATIONS[key]
+
+
+@functools.lru_cache(maxsize=1)
+def preoperative_tool_curve():
+    """Seed 000's pre-operative database for the ``toolcurve`` method: hole areas of the nail
+    design rendered at 0-20 deg, one quadratic per hole (kept for the process)."""
+    from sim.experiments.toolcurve import build_tool_curve
+
+    curve, _ = build_tool_curve()
+    return curve
 
 
 def prepare(twin: Twin) -> RunSetup:

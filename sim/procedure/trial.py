@@ -24,7 +24,7 @@ from navigation.recovery import Recovery, positioning_aid
 from sim.procedure.oracle import METHOD as ORACLE
 from sim.procedure.oracle import oracle_recoverer
 from sim.procedure.scoring import HoleScore, score_hole
-from sim.procedure.setup import RunSetup, prepare
+from sim.procedure.setup import RunSetup, preoperative_tool_curve, prepare
 from sim.procedure.surgeon import Drilled, SimSurgeon
 from sim.procedure.twin import Twin
 from sim.xray.render import world_from_xray
@@ -112,6 +112,8 @@ def run_trial(
     if method == ORACLE:
         recover = oracle_recoverer(twin)
     else:
+        if method == "toolcurve" and tool_curve is None:
+            tool_curve = preoperative_tool_curve()
         recover = make_recoverer(method, setup.imaging, nail, tool_curve=tool_curve)
     controller = GuidanceController(
         twin.devices,
