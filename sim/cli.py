@@ -73,6 +73,12 @@ def _parser() -> argparse.ArgumentParser:
         add_help=False,
     )
 
+    results = sub.add_parser("results", help="regenerate docs/results.md from sweeps and benches")
+    results.add_argument("sweeps", nargs="*", type=Path, help="finished sweep folders")
+    results.add_argument("--bench", nargs="*", type=Path, default=[], help="bench JSON files")
+    results.add_argument("--doc", type=Path, default=Path("docs/results.md"), help="the page")
+    results.set_defaults(func=_results)
+
     from sim.experiments.sweep.cli import add_sweep_parser
 
     add_sweep_parser(sub)
@@ -158,6 +164,13 @@ def _register(args: argparse.Namespace) -> int:
         if isinstance(value, float):
             print(f"{key}: {value:.4g}")
     print(f"wrote {args.out / 'robot_registration.json'}")
+    return 0
+
+
+def _results(args: argparse.Namespace) -> int:
+    from sim.experiments.results_doc import update
+
+    print(f"wrote {update(args.doc, args.sweeps, args.bench)}")
     return 0
 
 
