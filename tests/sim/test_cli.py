@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import mujoco
+import pytest
 
 from sim.cli import main
 from sim.experiments.bench import bench_drr
@@ -41,3 +42,28 @@ def test_the_drr_bench_reports_its_medians():
     figures = bench_drr(repeats=2)
     assert figures["drr_repeats"] == 2
     assert 0.0 < figures["drr_1024_line_integrals_median_ms"] <= figures["drr_1024_median_ms"]
+
+
+def _fast_scenario(tmp_path):
+    path = tmp_path / "fast.toml"
+    path.write_text('name = "fast"\n[errors]\ncalibration = false\n')
+    return path
+
+
+def test_run_writes_the_report_and_prints_a_table_per_hole(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["run", "--scenario", str(_fast_scenario(tmp_path)), "--method", "oracle"]
+    assert main([*args, "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["status"] == "guided" and len(report["holes"]) == 2
+    printed = capsys.readouterr().out
+    assert "status: guided" in printed and "distal_1" in printed and "distal_2" in printed
+
+
+@pytest.mark.parametrize(
+    ("flag", "value"), [("--robot", "usb:1"), ("--tracker", "usb:0"), ("--carm", "film:1")]
+)
+def test_run_refuses_an_unknown_device_naming_the_flag(tmp_path, capsys, flag, value):
+    args = ["run", "--scenario", str(_fast_scenario(tmp_path)), "--out", str(tmp_path)]
+    assert main([*args, flag, value]) == 2
+    assert flag in capsys.readouterr().err
