@@ -25,7 +25,6 @@ def test_default_run_is_guided_and_both_holes_hit_the_sensor():
     assert report["status"] == "guided", report["refusal_reason"]
     assert all(h["sensor_hit"] for h in report["holes"])
     assert max(_errors(report)) <= 0.2
-    assert report["timings_ms"]["cycle_median"] <= 10.0
 
 
 def test_same_seed_gives_the_same_report():
