@@ -82,7 +82,8 @@ class ImagingSetup:
 @dataclass(frozen=True)
 class Cycle:
     """One controller cycle: when, the state after it, the laser, why (if not guiding), the hole,
-    the beam's residual against its target at the hole (rad, mm) and the compute time (ms)."""
+    the beam's residual against its target at the hole (rad, mm), the controller's own compute
+    time and the time spent waiting on devices (ms; the recovery of a shot counts as compute)."""
 
     time_s: float
     state: State
@@ -92,6 +93,7 @@ class Cycle:
     beam_angle_rad: float = float("nan")
     beam_distance_mm: float = float("nan")
     compute_ms: float = 0.0
+    device_ms: float = 0.0
 
 
 @dataclass
@@ -129,6 +131,7 @@ class GuidanceController:
         self.log = _Log()
         self._laser_state = False
         self._commanded: Axis | None = None
+        self._io_s = 0.0
 
     # -- public ------------------------------------------------------------------------------
 
@@ -139,6 +142,7 @@ class GuidanceController:
     def step(self) -> Cycle:
         """One cycle at tracker rate."""
         start = time.perf_counter()
+        self._io_s = 0.0
         handler = {
             State.IMAGING: self._imaging,
             State.TARGET_SET: self._target_set,
@@ -156,7 +160,8 @@ class GuidanceController:
             hole=self.target.name if self.target else "",
             beam_angle_rad=residual[0],
             beam_distance_mm=residual[1],
-            compute_ms=1e3 * (time.perf_counter() - start),
+            compute_ms=1e3 * (time.perf_counter() - start - self._io_s),
+            device_ms=1e3 * self._io_s,
         )
         self.log.cycles.append(cycle)
         return cycle
@@ -196,7 +201,7 @@ class GuidanceController:
         self._carm_window.add(invert(frame.poses["bone"]) @ frame.poses["carm"])
         if len(self._carm_window) < self.settings.imaging_frames:
             return (np.nan, np.nan)
-        shot = self.devices.imager.acquire()
+        shot = self._io(self.devices.imager.acquire)
         self.shots += 1
         recovery = self.recover(shot)
         self.recoveries.append(recovery)
@@ -224,7 +229,7 @@ class GuidanceController:
     def _aiming(self) -> tuple[float, float]:
         frame = self._poll()
         try:
-            state = self.devices.robot.state()
+            state = self._io(self.devices.robot.state)
         except DeviceError as exc:
             return self._lose(f"robot: {exc}")
         reason = self._stale(frame, ("bone", "robot")) or self._fault(state)
@@ -263,7 +268,7 @@ class GuidanceController:
         self._laser(on_target)
         if not on_target:
             self._go(State.AIMING, "robot moving onto the target")
-        elif self.devices.sensor.read().hit:
+        elif self._io(self.devices.sensor.read).hit:
             self._go(State.DRILL_ALIGNED)
         else:
             self._go(State.AIMED)
@@ -278,14 +283,22 @@ class GuidanceController:
             residual = beam_residual(last, goal)
             if residual.angle_rad <= s.retarget_rad and residual.point_distance_mm <= s.retarget_mm:
                 return last
-        self.devices.robot.move_to(tuple(float(v) for v in joints))
+        self._io(self.devices.robot.move_to, tuple(float(v) for v in joints))
         self._commanded = goal
         return goal
+
+    def _io(self, call, *args):
+        """A device call, its time kept apart from the controller's own compute."""
+        start = time.perf_counter()
+        try:
+            return call(*args)
+        finally:
+            self._io_s += time.perf_counter() - start
 
     def _poll(self) -> TrackerFrame:
         """The tracker's frame; a failing tracker gives a frame with every marker missing."""
         try:
-            return self.devices.tracker.poll()
+            return self._io(self.devices.tracker.poll)
         except DeviceError as exc:
             return TrackerFrame(self.devices.clock.now_s(), {}, {"tracker": str(exc)})
 
@@ -319,7 +332,7 @@ class GuidanceController:
         if on == self._laser_on:
             return
         try:
-            self.devices.robot.set_laser(on)
+            self._io(self.devices.robot.set_laser, on)
             self._laser_state = on
         except DeviceError as exc:
             self._laser_state = False

@@ -55,6 +55,26 @@ def loop_rate(scenario: Scenario, method: str, workers: int, trials: int) -> dic
     return {"trials_per_s": trials / elapsed, "elapsed_s": elapsed, "wall_s": wall, "cpu_s": cpu}
 
 
+def guidance_cycle_ms_of(result) -> list[float]:
+    """Compute time of every aiming and guiding cycle of a trial's controller, ms."""
+    from navigation.guidance import State
+
+    aiming = (State.AIMING, State.AIMED, State.DRILL_ALIGNED)
+    return [c.compute_ms for c in result.controller.log.cycles if c.state in aiming]
+
+
+def guidance_cycles_ms(scenario: Scenario, method: str, trials: int = 3) -> list[float]:
+    """The controller's per-cycle compute (ms) over ``trials`` trials in this process (the
+    issue's budget: <= 10 ms a cycle at tracker rate)."""
+    from sim.procedure.trial import run_trial
+
+    run_trial(scenario, method, seed=WARMUP_SEED)
+    out: list[float] = []
+    for seed in range(trials):
+        out += guidance_cycle_ms_of(run_trial(scenario, method, seed=seed))
+    return out
+
+
 def bench_loop(
     trials_per_worker: int = 4, method: str = "oracle", scenario: str | Path | None = None
 ) -> dict:
@@ -68,6 +88,7 @@ def bench_loop(
     guidance, surgeon and scoring on the calibrated, registered set-up)."""
     case = load_scenario(scenario)
     load_before = os.getloadavg()[0]
+    cycles = guidance_cycles_ms(case, method)
     one = loop_rate(case, method, 1, trials_per_worker)
     two = loop_rate(case, method, 2, 2 * trials_per_worker)
     return {
@@ -78,6 +99,9 @@ def bench_loop(
         "loop_trial_median_s_2_workers": float(np.median(two["wall_s"])),
         "loop_trial_cpu_median_s": float(np.median(one["cpu_s"])),
         "loop_trial_cpu_median_s_2_workers": float(np.median(two["cpu_s"])),
+        "guidance_cycle_median_ms": float(np.median(cycles)),
+        "guidance_cycle_p99_ms": float(np.percentile(cycles, 99)),
+        "guidance_cycles": len(cycles),
         "loop_method": method,
         "loop_trials_per_worker": trials_per_worker,
         "loop_cpu_count": os.cpu_count() or 0,
