@@ -33,7 +33,8 @@ ray), ``depth_mm``, ``moved_mm`` (fit vs initial centre), ``n_px``.  Refusals: t
 :func:`check_shot` failures, no band or holes, a ROI leaving the shot, a failed or poor fit
 (``chi > MAX_CHI``), an unresolved mirror ambiguity, the holes' fitted nail axes disagreeing
 by more than ``MAX_NAIL_AXIS_SPREAD_DEG`` and the fitted holes' spacing off the design's by more
-than ``MAX_SPACING_ERROR_MM`` (a nail of another size).
+than ``MAX_SPACING_ERROR_MM`` (a nail of another size), and the holes' own axes disagreeing by
+more than ``MAX_HOLE_AXIS_SPREAD_DEG`` (more than the nail bends between them).
 
 The shot must be undistorted (or ``distortion`` given, for which the detector step undistorts).
 """
@@ -69,6 +70,9 @@ MAX_MOVE_MM = 3.0  # fitted centre from the detected one, across the ray
 # the fitted hole centres' distance against the design's: a nail of another size (9 mm for
 # 11 mm) fits as this design at another depth, its holes as far off as the depths differ
 MAX_SPACING_ERROR_MM = 1.5
+# the holes' axes of one nail: its bend between two holes 30 mm apart turns them by about 0.4 deg
+# (Krettek's lateral -4.5 mm over 200 mm), 1.3 deg at three standard deviations
+MAX_HOLE_AXIS_SPREAD_DEG = 1.5
 
 
 def _mu_effective(nail: NailDesign) -> float:
@@ -145,9 +149,19 @@ def recover_model(
     estimates, worst, fits, _ = holes
     xs = [f.xray_from_hole[:3, 0] for f in fits]
     spread = max(_angle_deg(a, b) for a in xs for b in xs)
+    zs = [e.axis_xray.direction for e in estimates]
+    hole_spread = max(_angle_deg(a, b) for a in zs for b in zs)
     quality = {"max_chi": worst, "nail_axis_spread_deg": spread, "band_width_px": band.width_px}
     spacing = _spacing_error_mm(nail, estimates)
     quality["hole_spacing_error_mm"] = spacing
+    quality["hole_axis_spread_deg"] = hole_spread
+    if hole_spread > MAX_HOLE_AXIS_SPREAD_DEG:
+        return Recovery.refused(
+            METHOD,
+            f"the holes' axes disagree by {hole_spread:.1f} deg > {MAX_HOLE_AXIS_SPREAD_DEG} "
+            "(more than the nail can bend between them)",
+            **quality,
+        )
     if spacing > MAX_SPACING_ERROR_MM:
         return Recovery.refused(
             METHOD,
