@@ -40,6 +40,13 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
         "--method", choices=SWEEP_METHODS, help="run only this method (instead of the config's)"
     )
     sweep.add_argument("--quiet", action="store_true", help="no progress line")
+    sweep.add_argument(
+        "--rerun-worst",
+        type=int,
+        default=0,
+        metavar="K",
+        help="run the K worst trials again and record each (DIR/worst/trial-<i>.rrd)",
+    )
     sweep.set_defaults(func=run_sweep_command)
     return sweep
 
@@ -84,6 +91,13 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     if outcome.interrupted:
         print("interrupted: rerun with --resume to carry on", file=sys.stderr)
         return 130
+    if args.rerun_worst > 0:
+        from sim.experiments.sweep.store import TrialStore
+        from sim.experiments.sweep.worst import record_worst
+
+        rows = TrialStore(outcome.out, config).rows()
+        for path in record_worst(config, rows, args.rerun_worst, outcome.out):
+            print(f"wrote {path}")
     return 1 if outcome.failed else 0
 
 
