@@ -42,7 +42,7 @@ from models.scenario import SCENES_DIR, Scenario, load_scenario, parts
 from sim.experiments.sweep.overrides import apply_overrides, leaf_hint
 
 REPO = Path(__file__).resolve().parents[3]
-SWEEP_METHODS = ("model", "frontoparallel", "oracle")
+SWEEP_METHODS = ("model", "frontoparallel", "toolcurve", "oracle")
 KNOWN_METHODS = ("model", "frontoparallel", "toolcurve", "oracle")
 ERROR_SOURCES = tuple(f.name for f in dataclasses.fields(ErrorSources))
 METRICS = ("angular_error_deg", "entry_error_mm", "exit_error_mm")
@@ -236,8 +236,6 @@ def _table(value: Any, name: str) -> dict[str, Any]:
 
 
 def _check_method(method: str, key: str) -> None:
-    if method == "toolcurve":
-        raise ConfigError(f"{key}: 'toolcurve' needs a tool curve, which sweeps do not take yet")
     if method not in SWEEP_METHODS:
         raise ConfigError(f"{key} = {method!r}: not one of {', '.join(SWEEP_METHODS)}")
 

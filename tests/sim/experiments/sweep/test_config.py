@@ -72,7 +72,6 @@ def test_error_budget_true_is_a_shorthand(tmp_path):
         ("trials = 3\n", ["name", "required"]),
         ('name = "x"\ntrials = 0\n', ["trials", "out of range"]),
         ('name = "x"\nmethods = ["magic"]\n', ["methods", "magic"]),
-        ('name = "x"\nmethods = ["toolcurve"]\n', ["toolcurve", "tool curve"]),
         ('name = "x"\nscenario = "nowhere"\n', ["scenario", "nowhere", "default"]),
         ('name = "x"\nscenario = "missing.toml"\n', ["missing.toml", "no such file"]),
         ('name = "x"\n[grid]\n"carm.angualr_deg" = [1.0]\n', ["carm.angualr_deg", "angular_deg"]),
