@@ -209,6 +209,41 @@ def _spacing_error_mm(nail: NailDesign, estimates: list[HoleEstimate]) -> float:
     return worst
 
 
+def _choose_jointly(candidates: list[list[PieceFit]]) -> tuple[list[PieceFit], list[float]]:
+    """One candidate per hole: the lowest total cost among the combinations whose hole axes agree
+    within ``MAX_HOLE_AXIS_SPREAD_DEG`` (one nail: a tilt and its mirror are decided for all its
+    holes together), with each hole's margin: the least extra cost of a consistent combination
+    that turns that hole's axis by ``SAME_AXIS_DEG`` or more.  Without a consistent combination,
+    each hole's own best (the spread check then refuses)."""
+    import itertools
+
+    def axis(fit: PieceFit) -> np.ndarray:
+        return fit.xray_from_hole[:3, 2]
+
+    combos = []
+    for combo in itertools.product(*candidates):
+        spread = max(_angle_deg(axis(a), axis(b)) for a in combo for b in combo)
+        if spread <= MAX_HOLE_AXIS_SPREAD_DEG:
+            combos.append((sum(f.cost for f in combo), combo))
+    if not combos:
+        chosen = [min(c, key=lambda fit: fit.cost) for c in candidates]
+        margins = []
+        for best, own in zip(chosen, candidates, strict=True):
+            rivals = [
+                f.cost - best.cost for f in own if _angle_deg(axis(f), axis(best)) >= SAME_AXIS_DEG
+            ]
+            margins.append(min(rivals, default=np.inf))
+        return chosen, margins
+    combos.sort(key=lambda item: item[0])
+    total, chosen = combos[0]
+    margins = [np.inf] * len(chosen)
+    for other_total, combo in combos[1:]:
+        for i, (a, b) in enumerate(zip(chosen, combo, strict=True)):
+            if _angle_deg(axis(a), axis(b)) >= SAME_AXIS_DEG:
+                margins[i] = min(margins[i], other_total - total)
+    return list(chosen), margins
+
+
 def _fit_all(values, K, nail, band, ellipses, initial, sigma):
     f = float(K[0, 0] + K[1, 1]) / 2
     K_inv = np.linalg.inv(K)
@@ -264,13 +299,10 @@ def _fit_all(values, K, nail, band, ellipses, initial, sigma):
                 fits_here.append(
                     fit_hole(roi, start, nail, nail.holes[i].diameter_mm / 2, mu, sigma)
                 )
-    for hole, (roi, fits_here, centre, ray) in zip(nail.holes, rois, strict=True):
-        candidates = sorted(fits_here, key=lambda fit: fit.cost)
-        best = candidates[0]
-        margin = np.inf
-        for other in candidates[1:]:
-            if _angle_deg(best.xray_from_hole[:3, 2], other.xray_from_hole[:3, 2]) >= SAME_AXIS_DEG:
-                margin = min(margin, other.cost - best.cost)
+    chosen, margins = _choose_jointly([fits_here for _, fits_here, _, _ in rois])
+    for hole, (roi, _, centre, ray), best, margin in zip(
+        nail.holes, rois, chosen, margins, strict=True
+    ):
         frame = best.xray_from_hole
         point, direction = frame[:3, 3], frame[:3, 2]
         if direction[2] < 0:

@@ -13,7 +13,7 @@ along the nail, the single shot's weak direction, is seen edge-on from the other
 The answer is in the first shot's ``xray`` frame.  Quality: per hole ``chi_1``, ``chi_2``,
 ``starts_deg`` (angle between the two single-shot answers) and ``moved_mm``; refusals: either
 shot's :func:`check_shot` or detection failures, a poor fit in either view (``MAX_CHI``), the
-holes' nail axes or spacing off as in the one-shot method.
+holes' nail axes, hole axes or spacing off as in the one-shot method.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from navigation.recovery.frontoparallel import _undistort, detect_holes
 from navigation.recovery.model import (
     BLUR_SIGMA_PX,
     MAX_CHI,
+    MAX_HOLE_AXIS_SPREAD_DEG,
     MAX_NAIL_AXIS_SPREAD_DEG,
     MAX_SPACING_ERROR_MM,
     SEGMENT_HALF_MM,
@@ -123,13 +124,20 @@ def recover_model_two_shots(
             )
         )
     spread = max(_angle_deg(a, b) for a in nail_axes for b in nail_axes)
+    zs = [e.axis_xray.direction for e in estimates]
+    hole_spread = max(_angle_deg(a, b) for a in zs for b in zs)
     spacing = _spacing_error_mm(nail, estimates)
     quality = {
         "max_chi": worst,
         "nail_axis_spread_deg": spread,
         "hole_spacing_error_mm": spacing,
+        "hole_axis_spread_deg": hole_spread,
         "shots": 2.0,
     }
+    if hole_spread > MAX_HOLE_AXIS_SPREAD_DEG:
+        return Recovery.refused(
+            METHOD, f"the holes' axes disagree by {hole_spread:.1f} deg", **quality
+        )
     if worst > MAX_CHI:
         return Recovery.refused(
             METHOD, f"the nail model does not fit: chi {worst:.2f} > {MAX_CHI}", **quality
