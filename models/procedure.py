@@ -39,9 +39,11 @@ class ErrorSources:
     """Switches of the twin's error sources, so sweeps can attribute error: off means exact.
 
     ``calibration``: off gives navigation the true ``K`` and ``carm_marker_from_xray`` and an
-    undistorted image chain; ``tracking``: tracker noise; ``image_noise``: quantum noise and blur
-    of the shots; ``deformation``: the nail's bend and torsion; ``robot``: the robot marker's
-    mounting error (and so the registration's); ``surgeon``: the hand's tip error and tremor.
+    undistorted image chain (on: the plate calibration, its own tracker noise included);
+    ``tracking``: the run's tracker noise; ``image_noise``: quantum noise of the shots;
+    ``deformation``: the nail's bend and torsion; ``robot``: the robot marker's mounting error and
+    the hand-eye registration that recovers it (its own tracker noise included; off: the design's
+    mounting, known exactly); ``surgeon``: the hand's tip error and tremor.
     """
 
     calibration: bool = param(True, doc="C-arm calibration from plate shots (else exact)")

@@ -56,7 +56,7 @@ class GuidanceSettings:
 
     max_age_s: float = 0.1
     imaging_frames: int = 30
-    aim_frames: int = 30
+    aim_frames: int = 120
     window_frames: int = 240
     motion_mm: float = 1.0
     motion_rad: float = np.radians(0.5)

@@ -63,8 +63,8 @@ class HandEyeProtocol:
     sharing the plate's pattern is harmless (a rendered tracker would need the plate put away).
     """
 
-    n_poses: int = 12
-    tracker_frames: int = 120
+    n_poses: int = 24
+    tracker_frames: int = 240
     angle_fraction: float = 0.8
     slide_fraction: float = 0.5
     ee_marker: str = "F"

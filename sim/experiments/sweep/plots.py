@@ -51,7 +51,12 @@ def histograms(rows: Sequence[dict], path: Path) -> Path | None:
     for ax, metric in zip(axes, METRICS, strict=True):
         for label, pts in points.items():
             values = [h[metric] for _, h in pts if h[metric] is not None]
-            ax.hist(values, bins=min(30, max(5, len(values) // 3)), histtype="step", label=label)
+            if not values:
+                continue
+            bins = min(30, max(5, len(values) // 3))
+            low, high = min(values), max(values)
+            span = (low - 0.5, high + 0.5) if high - low < 1e-9 else None  # all equal: one bar
+            ax.hist(values, bins=bins, range=span, histtype="step", label=label)
         ax.set_xlabel(LABELS[metric])
         ax.set_ylabel("holes")
     axes[0].legend(fontsize=7)
