@@ -55,7 +55,7 @@ class GuidanceSettings:
     """Tolerances and phase lengths of the controller (mm, rad, s, frames)."""
 
     max_age_s: float = 0.1
-    imaging_frames: int = 30
+    imaging_frames: int = 120
     aim_frames: int = 120
     window_frames: int = 240
     motion_mm: float = 1.0
