@@ -71,8 +71,10 @@ MAX_MOVE_MM = 3.0  # fitted centre from the detected one, across the ray
 # 11 mm) fits as this design at another depth, its holes as far off as the depths differ
 MAX_SPACING_ERROR_MM = 1.5
 # the holes' axes of one nail: its bend between two holes 30 mm apart turns them by about 0.4 deg
-# (Krettek's lateral -4.5 mm over 200 mm), 1.3 deg at three standard deviations
-MAX_HOLE_AXIS_SPREAD_DEG = 1.5
+# (Krettek's lateral -4.5 mm over 200 mm), 1.1 deg at 2.4 standard deviations (about 1 % of
+# nails refused for their bend alone).  Set after the 200-shot sweep's one false positive (a
+# distal_2 axis 1.07 deg off, the holes 1.17 deg apart); validated on a fresh seed.
+MAX_HOLE_AXIS_SPREAD_DEG = 1.1
 
 
 def _mu_effective(nail: NailDesign) -> float:
