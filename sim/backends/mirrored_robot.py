@@ -3,7 +3,8 @@
 Commands go to the real robot (any ``hardware.interface.Robot``, e.g. the serial driver); every
 state it reports is written into the twin's robot joints, so the twin's laser beam, the drill
 sensor and the scoring follow the joints the robot reports, and ``history`` keeps commanded
-against reported for the recording.
+against reported for the recording
+(session time in s, commanded and reported joints in mm, mm, rad, rad).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ class MirroredRobot:
         state = self.real.state()
         self._mirror(state.joints)
         self.laser_on = state.laser_on
-        self.history.append((state.timestamp_s, state.target, state.joints))
+        self.history.append((self.twin.clock.now_s(), state.target, state.joints))
         return state
 
     def set_laser(self, on: bool) -> None:

@@ -19,7 +19,7 @@ from sim.recording.blueprint import default_blueprint
 from sim.recording.geoms import log_body_poses, log_geometry
 from sim.recording.paths import WORLD
 from sim.recording.replay import cycles_at, replay, select_frames, trial_frames
-from sim.recording.series import log_report, log_series, log_states
+from sim.recording.series import log_report, log_robot_joints, log_series, log_states
 from sim.recording.shots import log_shots
 
 APPLICATION_ID = "distalnav"
@@ -56,6 +56,7 @@ def record_trial(result: TrialResult, path: Path) -> Path:
         if cycles:
             log_beam(rec, result, poses, cycles)
         log_drilled(rec, result)
+        log_robot_joints(rec, result)
         log_series(rec, result, poses, cycles)
         log_states(rec, result)
         log_report(rec, report)

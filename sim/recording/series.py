@@ -48,6 +48,24 @@ def _send(rec: rr.RecordingStream, path: str, times: np.ndarray, values: np.ndar
         )
 
 
+JOINTS = ("j1_along_mm", "j2_across_mm", "j3_tilt_deg", "j4_arc_deg")
+
+
+def log_robot_joints(rec: rr.RecordingStream, result: TrialResult) -> None:
+    """With a real robot mirrored by the twin: ``series/joints/<joint>/{commanded,reported}``
+    (mm, deg) over ``sim_time``, so commanded and reported can be compared."""
+    history = getattr(result.twin.robot, "history", None)
+    if not history:
+        return
+    times = np.array([t for t, _, _ in history])
+    reported = np.array([j for _, _, j in history], dtype=float)
+    commanded = np.array([c if c is not None else (np.nan,) * 4 for _, c, _ in history], float)
+    for i, name in enumerate(JOINTS):
+        scale = np.degrees(1.0) if name.endswith("_deg") else 1.0
+        _send(rec, f"series/joints/{name}/reported", times, scale * reported[:, i])
+        _send(rec, f"series/joints/{name}/commanded", times, scale * commanded[:, i])
+
+
 def log_series(rec: rr.RecordingStream, result: TrialResult, replay: Replay, cycles: list) -> None:
     """The scalar series (see the module docstring)."""
     styles = {

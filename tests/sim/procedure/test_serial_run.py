@@ -35,3 +35,24 @@ def test_emulated_robot_gives_the_sim_robot_report(emulator_url):
         assert a["sensor_hit"] and a["drill_passes"] == b["drill_passes"]
     moves = [c for c in emulator.executed() if "move" in str(c).lower()]
     assert moves, "the emulator executed no move"
+
+
+def test_the_recording_of_a_mirrored_robot_has_commanded_and_reported_joints(
+    emulator_url, tmp_path
+):
+    import subprocess
+    from pathlib import Path
+
+    from sim.recording import record_trial
+
+    url, _ = emulator_url
+    result = run_trial(EXACT, "oracle", robot_url=url)
+    history = result.twin.robot.history
+    assert history and all(len(j) == 4 for _, _, j in history)
+    path = record_trial(result, tmp_path / "run.rrd")
+    rerun = Path(__file__).parents[3] / ".venv" / "bin" / "rerun"
+    if rerun.exists():
+        printed = subprocess.run(
+            [str(rerun), "rrd", "print", str(path)], capture_output=True, text=True, check=True
+        ).stdout
+        assert "series/joints/j1_along_mm/commanded" in printed
