@@ -7,19 +7,17 @@ stereo rigs and recorded stereo videos come), or two captures, one per view.  Fr
 
 from __future__ import annotations
 
-from types import TracebackType
-from typing import Self
-
 import numpy as np
 
 from hardware.clock import MonotonicClock
+from hardware.closing import ClosesOnExit
 from hardware.interface import Clock, DeviceError, StereoFrame
 from hardware.video import Source, open_capture, to_grey
 
 __all__ = ["VideoStereoCamera"]
 
 
-class VideoStereoCamera:
+class VideoStereoCamera(ClosesOnExit):
     """Stereo pairs from ``source`` (side by side), or from ``source`` and ``right_source``.
 
     Parameters
@@ -81,17 +79,6 @@ class VideoStereoCamera:
         for capture in self._captures:
             capture.release()
         self._captures = []
-
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
 
 def _split(frame: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:

@@ -13,19 +13,20 @@ from __future__ import annotations
 import time
 from collections import deque
 from pathlib import Path
-from types import ModuleType, TracebackType
-from typing import Any, Self
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 
 from hardware.clock import MonotonicClock
+from hardware.closing import ClosesOnExit
 from hardware.interface import Clock, DeviceError, XrayShot
 from hardware.video import Source, open_capture, to_grey, to_uint16
 
 __all__ = ["DicomFolderImager", "VideoXrayImager"]
 
 
-class VideoXrayImager:
+class VideoXrayImager(ClosesOnExit):
     """Shots from a frame grabber on the C-arm's video output (or a recorded video of it).
 
     Each :meth:`acquire` returns the next frame of the capture, grey, 8-bit video scaled to
@@ -56,17 +57,6 @@ class VideoXrayImager:
         if self._capture is not None:
             self._capture.release()
             self._capture = None
-
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
 
 # DICOM attribute -> (exposure key, factor to the key's unit)

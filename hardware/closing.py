@@ -1,0 +1,25 @@
+"""``with device:`` for the capture devices: leaving the block closes the device, whatever
+happened inside."""
+
+from __future__ import annotations
+
+from types import TracebackType
+from typing import Self
+
+
+class ClosesOnExit:
+    """Mixin: ``__enter__`` gives the device, ``__exit__`` calls its ``close()``."""
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
