@@ -106,7 +106,7 @@ def _add(jac, i, row, sign, kind, size, t, o, d, sized=False):
         jac[i, row, _SIZE] += f
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _lengths(dirs, rot, pos, sizes, want_jacobian, out, jac):
     """``sizes = (R, H, r, rc, ht)``; ``out`` (N, 4) lengths, ``jac`` (N, 4, 7) derivatives."""
     nail_r, half, hole_r, canal_r, tunnel_h = sizes[0], sizes[1], sizes[2], sizes[3], sizes[4]
@@ -232,3 +232,11 @@ def piece_lengths(
     return PieceLengths(
         out[:, MATERIAL], out[:, HOLE], out[:, CANAL], out[:, TUNNEL], jac if jacobian else None
     )
+
+
+def warm_up() -> None:
+    """Load the compiled kernel now (its first call holds Python's lock while it loads), e.g.
+    before a robot whose heartbeat thread must keep running is connected."""
+    dirs = np.array([[0.0, 0.0, 1.0]])
+    out, jac = np.empty((1, 4)), np.empty((1, 4, 7))
+    _lengths(dirs, np.eye(3), np.array([0.0, 0.0, 500.0]), np.ones(5), True, out, jac)
