@@ -67,6 +67,12 @@ class GuidanceSettings:
     max_shots: int = 4
     probe_depth_mm: float = 600.0  # where a C-arm move is measured, along the central ray
 
+    @classmethod
+    def for_rate(cls, rate_hz: float, average_s: float = 2.0, **changes) -> GuidanceSettings:
+        """Settings for a tracker of ``rate_hz`` whose static phases last ``average_s`` (s)."""
+        frames = max(5, round(average_s * rate_hz))
+        return cls(imaging_frames=frames, aim_frames=frames, window_frames=2 * frames, **changes)
+
 
 @dataclass(frozen=True)
 class ImagingSetup:

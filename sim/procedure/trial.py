@@ -31,7 +31,8 @@ from sim.procedure.twin import Twin
 from sim.xray.render import world_from_xray
 
 MAX_SIM_S = 120.0
-GUIDANCE_TIMEOUT_S = 5.0
+GUIDANCE_TIMEOUT_S = 5.0  # a marker lost or stale, or a robot fault, this long ends the run
+AIM_TIMEOUT_S = 20.0  # from a target set (or the last guiding cycle) to the laser on it
 IMAGING_TIMEOUT_S = 10.0
 GUIDING = (State.AIMED, State.DRILL_ALIGNED)
 
@@ -122,7 +123,7 @@ def run_trial(
         setup.robot_marker_from_robot_base,
         setup.imaging,
         _timed_recoverer(recover, shots, recovery_ms, twin, shot_poses),
-        settings,
+        settings or GuidanceSettings.for_rate(1.0 / twin.period_s),
     )
     surgeon = SimSurgeon(
         twin.model,
@@ -165,6 +166,7 @@ def _refused_setup(twin: Twin, method: str, reason: str, start: float) -> TrialR
 def _loop(twin: Twin, controller: GuidanceController, surgeon: SimSurgeon, result) -> None:
     events_done = False
     last_good = 0.0
+    lost_since: float | None = None
     failed: dict[str, str] = {}
     result.report["failed_holes"] = failed
     while twin.data.time < MAX_SIM_S:
@@ -200,9 +202,17 @@ def _loop(twin: Twin, controller: GuidanceController, surgeon: SimSurgeon, resul
                 f"no shot could be taken in {IMAGING_TIMEOUT_S:g} s: {controller.reason}"
             )
             return
-        elif controller.targets and now - last_good > GUIDANCE_TIMEOUT_S:
-            controller.abort(f"no valid guidance for {GUIDANCE_TIMEOUT_S:g} s: {controller.reason}")
+        elif state is State.LOST:
+            lost_since = now if lost_since is None else lost_since
+            if now - lost_since > GUIDANCE_TIMEOUT_S:
+                reason = controller.reason
+                controller.abort(f"no valid guidance for {GUIDANCE_TIMEOUT_S:g} s: {reason}")
+                return
+        elif controller.targets and now - last_good > AIM_TIMEOUT_S:
+            controller.abort(f"not aimed within {AIM_TIMEOUT_S:g} s: {controller.reason}")
             return
+        if state is not State.LOST:
+            lost_since = None
         twin.advance(twin.period_s)
     controller.abort(f"the procedure did not finish within {MAX_SIM_S:g} s of simulated time")
 
