@@ -33,7 +33,7 @@ from sim.xray.render import world_from_xray
 MAX_SIM_S = 120.0
 GUIDANCE_TIMEOUT_S = 5.0  # a marker lost or stale, or a robot fault, this long ends the run
 AIM_TIMEOUT_S = 20.0  # from a target set (or the last guiding cycle) to the laser on it
-IMAGING_TIMEOUT_S = 10.0
+IMAGING_TIMEOUT_S = 20.0  # room for the positioning aid: up to 4 shots of a 2 s static phase
 GUIDING = (State.AIMED, State.DRILL_ALIGNED)
 
 
