@@ -22,13 +22,16 @@ from navigation.geometry import invert
 from navigation.guidance import ImagingSetup
 from sim.experiments.calibration import PlateProtocol, take_plate_shots
 from sim.experiments.calibration import score as score_calibration
-from sim.experiments.hand_eye import run_hand_eye
+from sim.experiments.hand_eye import HandEyeProtocol, run_hand_eye
 from sim.procedure.twin import Twin
 from sim.scene import build_scene, names
 from sim.xray.render import world_from_xray
 
 _CALIBRATIONS: dict[tuple, tuple[ImagingSetup, dict]] = {}
 _REGISTRATIONS: dict[tuple, tuple[np.ndarray, dict]] = {}
+# With the rendered rig, 12 poses: the 24-pose spiral's outer poses tilt the temporary marker so
+# far that the rig's per-pose bias grows (oracle runs: 1.03 deg, 7.0 mm with 24; 0.41, 1.6 with 12)
+STEREO_PROTOCOL = HandEyeProtocol(n_poses=12)
 
 
 @dataclass(frozen=True)
@@ -75,7 +78,8 @@ def register(scenario: Scenario) -> tuple[np.ndarray, dict]:
     """The hand-eye registration of the robot marker (kept for the process), and its scores."""
     key = (scenario.robot, scenario.tracker, scenario.seed)
     if key not in _REGISTRATIONS:
-        result, scores = run_hand_eye(scenario, seed=scenario.seed)
+        protocol = STEREO_PROTOCOL if scenario.tracker.source == "stereo" else None
+        result, scores = run_hand_eye(scenario, scenario.seed, protocol)
         _REGISTRATIONS[key] = (result.robot_marker_from_robot_base, scores)
     return _REGISTRATIONS[key]
 
