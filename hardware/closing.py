@@ -8,10 +8,8 @@ from typing import Self
 
 
 class ClosesOnExit:
-    """Mixin: ``__enter__`` gives the device, ``__exit__`` calls its ``close()``."""
-
-    def close(self) -> None:
-        raise NotImplementedError
+    """Mixin for a class with a ``close()``: ``__enter__`` gives the device, ``__exit__`` closes
+    it."""
 
     def __enter__(self) -> Self:
         return self
@@ -22,4 +20,4 @@ class ClosesOnExit:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        self.close()
+        self.close()  # type: ignore[attr-defined]

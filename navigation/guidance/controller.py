@@ -135,7 +135,7 @@ class GuidanceController:
         self.hole_index = 0
         self.shots = 0
         self.log = _Log()
-        self._laser_state = False
+        self._laser_on = False
         self._commanded: Axis | None = None
         self._io_s = 0.0
 
@@ -330,18 +330,14 @@ class GuidanceController:
         self._go(State.LOST, reason)
         return (np.nan, np.nan)
 
-    @property
-    def _laser_on(self) -> bool:
-        return self._laser_state
-
     def _laser(self, on: bool) -> None:
         if on == self._laser_on:
             return
         try:
             self._io(self.devices.robot.set_laser, on)
-            self._laser_state = on
+            self._laser_on = on
         except DeviceError as exc:
-            self._laser_state = False
+            self._laser_on = False
             if on:
                 self._go(State.LOST, f"laser refused: {exc}")
 

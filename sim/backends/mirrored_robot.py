@@ -9,12 +9,8 @@ against reported for the recording
 
 from __future__ import annotations
 
-import mujoco
-
 from hardware.interface import Robot, RobotState
-from models.robot import LaserRobot
 from sim.backends.robot import SimRobot
-from sim.units import m_from_mm
 
 
 class MirroredRobot:
@@ -40,7 +36,7 @@ class MirroredRobot:
 
     def state(self) -> RobotState:
         state = self.real.state()
-        self._mirror(state.joints)
+        self.twin.mirror(state.joints)
         self.laser_on = state.laser_on
         self.history.append((self.twin.clock.now_s(), state.target, state.joints))
         return state
@@ -57,22 +53,6 @@ class MirroredRobot:
     def disconnect(self) -> None:
         self.laser_on = False
         self.real.disconnect()
-
-    def _mirror(self, joints) -> None:
-        model, data = self.twin.model, self.twin.data
-        for name, qpos, dof, act, value in zip(
-            ("j1_along", "j2_across", "j3_tilt", "j4_arc"),
-            self.twin._qpos,
-            self.twin._dof,
-            self.twin._act,
-            joints,
-            strict=True,
-        ):
-            value = m_from_mm(value) if LaserRobot.is_prismatic(name) else float(value)
-            data.qpos[qpos] = value
-            data.qvel[dof] = 0.0
-            data.ctrl[act] = value
-        mujoco.mj_kinematics(model, data)
 
     def __enter__(self) -> MirroredRobot:
         self.connect()

@@ -57,10 +57,23 @@ class SimRobot:
                 )
         if self.fault is not None:
             raise DeviceError(f"robot in fault {self.fault!r}: {self.fault_detail}")
-        for act, name, value in zip(self._act, JOINT_NAMES, joints, strict=True):
-            self.data.ctrl[act] = m_from_mm(value) if LaserRobot.is_prismatic(name) else value
+        self._set_targets(joints)
         self.target = joints  # type: ignore[assignment]
         self.commands.append(("move", joints))
+
+    def _set_targets(self, joints) -> None:
+        """Servo targets from joints in (mm, mm, rad, rad)."""
+        for act, name, value in zip(self._act, JOINT_NAMES, joints, strict=True):
+            self.data.ctrl[act] = m_from_mm(value) if LaserRobot.is_prismatic(name) else value
+
+    def mirror(self, joints: tuple[float, float, float, float]) -> None:
+        """Put the joints where a real robot reports them (mm, mm, rad, rad): positions and servo
+        targets set, at rest, kinematics done."""
+        self._set_targets(joints)
+        for qpos, dof, act in zip(self._qpos, self._dof, self._act, strict=True):
+            self.data.qpos[qpos] = self.data.ctrl[act]
+            self.data.qvel[dof] = 0.0
+        mujoco.mj_kinematics(self.model, self.data)
 
     def joints(self) -> tuple[float, float, float, float]:
         q = self.data.qpos[self._qpos]
@@ -93,8 +106,7 @@ class SimRobot:
     def stop(self) -> None:
         self.laser_on = False
         current = self.joints()
-        for act, name, value in zip(self._act, JOINT_NAMES, current, strict=True):
-            self.data.ctrl[act] = m_from_mm(value) if LaserRobot.is_prismatic(name) else value
+        self._set_targets(current)
         self.target = current
         self.commands.append(("stop", ()))
 
