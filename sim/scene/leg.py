@@ -156,7 +156,9 @@ def _add_nail(body, nail: NailDesign, deformation: NailDeformation, femur: Femur
         add_segment(body, f"nail/piece_{i:02d}", p0, p1, nail.diameter_mm / 2, nail.material)
     for hole in nail.holes:
         nail_from_hole = hole_frames(nail, deformation)[hole.name]
-        axis = nail_from_hole[:3, 2] * nail.diameter_mm
+        # the cut spans the nail only (its radius either side of the centre): the bone around
+        # the nail is whole until the drill makes its tunnel
+        axis = nail_from_hole[:3, 2] * (nail.diameter_mm / 2)
         centre = nail_from_hole[:3, 3]
         add_segment(
             body,
