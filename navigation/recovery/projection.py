@@ -37,10 +37,20 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-__all__ = ["CANAL", "HOLE", "MATERIAL", "TUNNEL", "PieceLengths", "piece_lengths"]
+__all__ = [
+    "CANAL",
+    "EXTRA_CODES",
+    "HOLE",
+    "MATERIAL",
+    "TUNNEL",
+    "PieceLengths",
+    "piece_lengths",
+    "piece_transmission",
+]
 
 MATERIAL, HOLE, CANAL, TUNNEL = 0, 1, 2, 3  # rows of the lengths
 _SIZE = 6  # the derivative column for the canal's radius / the tunnel's half-length
+EXTRA_CODES = {"k_h": 0, "k_c": 1, "r_c": 2, "k_t": 3, "h_t": 4}  # piece_transmission's extras
 _GRAZING = 1e-9  # |n . d| (unit n) below this: the ray grazes the surface; its end does not move
 
 
@@ -75,8 +85,8 @@ def _slab(o, d, half):
 
 
 @numba.njit(cache=True, inline="always")
-def _add(jac, i, row, sign, kind, size, t, o, d, sized=False):
-    """``jac[i, row] += sign * d t / d(tau, omega, size)`` for an end at ``t`` on a surface.
+def _add(jac, row, sign, kind, size, t, o, d, sized=False):
+    """``jac[row] += sign * d t / d(tau, omega, size)`` for an end at ``t`` on a surface.
 
     ``kind``: 0 the side of a cylinder along x (normal (0, y, z), radius ``size``), 1 the side of
     one along z (normal (x, y, 0)), 2 a cap ``x = +-size``, 3 a cap ``z = +-size``.  The size
@@ -96,82 +106,136 @@ def _add(jac, i, row, sign, kind, size, t, o, d, sized=False):
     if abs(nd) < _GRAZING:
         return
     f = sign / nd
-    jac[i, row, 0] += f * n0
-    jac[i, row, 1] += f * n1
-    jac[i, row, 2] += f * n2
-    jac[i, row, 3] += f * (q1 * n2 - q2 * n1)
-    jac[i, row, 4] += f * (q2 * n0 - q0 * n2)
-    jac[i, row, 5] += f * (q0 * n1 - q1 * n0)
+    jac[row, 0] += f * n0
+    jac[row, 1] += f * n1
+    jac[row, 2] += f * n2
+    jac[row, 3] += f * (q1 * n2 - q2 * n1)
+    jac[row, 4] += f * (q2 * n0 - q0 * n2)
+    jac[row, 5] += f * (q0 * n1 - q1 * n0)
     if sized:
-        jac[i, row, _SIZE] += f
+        jac[row, _SIZE] += f
+
+
+@numba.njit(cache=True, inline="always")
+def _ray(o, d, rot, sizes, want_jacobian, out, jac):
+    """One ray (local source ``o``, direction ``d``): ``out`` (4,) lengths, ``jac`` (4, 7)."""
+    nail_r, half, hole_r, canal_r, tunnel_h = sizes[0], sizes[1], sizes[2], sizes[3], sizes[4]
+    for row in range(4):
+        out[row] = 0.0
+    if want_jacobian:
+        for row in range(4):
+            for k in range(7):
+                jac[row, k] = 0.0
+    if canal_r > 0.0:
+        kn, kf = _disc(o[1], o[2], d[1], d[2], canal_r)
+        if kf > kn:
+            out[CANAL] = kf - kn
+            if want_jacobian:
+                _add(jac, CANAL, 1.0, 0, canal_r, kf, o, d, True)
+                _add(jac, CANAL, -1.0, 0, canal_r, kn, o, d, True)
+    # the hole's cylinder (open) and the tunnel (it, capped at |z| <= ht)
+    hn, hf = _disc(o[0], o[1], d[0], d[1], hole_r)
+    if tunnel_h > 0.0 and hf > hn:
+        zn, zf = _slab(o[2], d[2], tunnel_h)
+        tn, tf = max(hn, zn), min(hf, zf)
+        if tf > tn:
+            out[TUNNEL] = tf - tn
+            if want_jacobian:
+                _add(jac, TUNNEL, 1.0, 1 if hf < zf else 3, hole_r, tf, o, d, hf >= zf)
+                _add(jac, TUNNEL, -1.0, 1 if hn > zn else 3, hole_r, tn, o, d, hn <= zn)
+    # the nail: side (y, z) within the caps |x| <= half
+    nn, nf = _disc(o[1], o[2], d[1], d[2], nail_r)
+    cn, cf = _slab(o[0], d[0], half)
+    near_kind = 0 if nn >= cn else 2
+    far_kind = 0 if nf <= cf else 2
+    nn, nf = max(nn, cn), min(nf, cf)
+    if nf > nn:
+        lo, hi = max(nn, hn), min(nf, hf)
+        overlap = hi - lo if hi > lo else 0.0
+        out[MATERIAL] = nf - nn - overlap
+        out[HOLE] = overlap
+        if want_jacobian:
+            size_far = nail_r if far_kind == 0 else half
+            size_near = nail_r if near_kind == 0 else half
+            _add(jac, MATERIAL, 1.0, far_kind, size_far, nf, o, d)
+            _add(jac, MATERIAL, -1.0, near_kind, size_near, nn, o, d)
+            if overlap > 0.0:
+                for sign, row in ((1.0, HOLE), (-1.0, MATERIAL)):
+                    if hf < nf:
+                        _add(jac, row, sign, 1, hole_r, hf, o, d)
+                    else:
+                        _add(jac, row, sign, far_kind, size_far, nf, o, d)
+                    if hn > nn:
+                        _add(jac, row, -sign, 1, hole_r, hn, o, d)
+                    else:
+                        _add(jac, row, -sign, near_kind, size_near, nn, o, d)
+    if want_jacobian:  # local [n, q x n] / (n . d) -> xray axes: each 3-block rotated by R
+        for row in range(4):
+            for block in (0, 3):
+                a, b, c = jac[row, block], jac[row, block + 1], jac[row, block + 2]
+                for k in range(3):
+                    jac[row, block + k] = rot[k, 0] * a + rot[k, 1] * b + rot[k, 2] * c
+
+
+@numba.njit(cache=True, inline="always")
+def _local(dirs, i, rot, d):
+    for k in range(3):
+        d[k] = rot[0, k] * dirs[i, 0] + rot[1, k] * dirs[i, 1] + rot[2, k] * dirs[i, 2]
+
+
+@numba.njit(cache=True, inline="always")
+def _source(rot, pos):
+    o = np.empty(3)
+    for k in range(3):  # the source in the local frame: o = -R^T p
+        o[k] = -(rot[0, k] * pos[0] + rot[1, k] * pos[1] + rot[2, k] * pos[2])
+    return o
 
 
 @numba.njit(cache=True, nogil=True)
 def _lengths(dirs, rot, pos, sizes, want_jacobian, out, jac):
     """``sizes = (R, H, r, rc, ht)``; ``out`` (N, 4) lengths, ``jac`` (N, 4, 7) derivatives."""
-    nail_r, half, hole_r, canal_r, tunnel_h = sizes[0], sizes[1], sizes[2], sizes[3], sizes[4]
-    o = np.empty(3)
-    for k in range(3):  # the source in the local frame: o = -R^T p
-        o[k] = -(rot[0, k] * pos[0] + rot[1, k] * pos[1] + rot[2, k] * pos[2])
+    o = _source(rot, pos)
     d = np.empty(3)
+    scratch = np.empty((4, 7))
     for i in range(dirs.shape[0]):
-        for k in range(3):
-            d[k] = rot[0, k] * dirs[i, 0] + rot[1, k] * dirs[i, 1] + rot[2, k] * dirs[i, 2]
-        for row in range(4):
-            out[i, row] = 0.0
-        if want_jacobian:
-            for row in range(4):
-                for k in range(7):
-                    jac[i, row, k] = 0.0
-        if canal_r > 0.0:
-            kn, kf = _disc(o[1], o[2], d[1], d[2], canal_r)
-            if kf > kn:
-                out[i, CANAL] = kf - kn
-                if want_jacobian:
-                    _add(jac, i, CANAL, 1.0, 0, canal_r, kf, o, d, True)
-                    _add(jac, i, CANAL, -1.0, 0, canal_r, kn, o, d, True)
-        # the hole's cylinder (open) and the tunnel (it, capped at |z| <= ht)
-        hn, hf = _disc(o[0], o[1], d[0], d[1], hole_r)
-        if tunnel_h > 0.0 and hf > hn:
-            zn, zf = _slab(o[2], d[2], tunnel_h)
-            tn, tf = max(hn, zn), min(hf, zf)
-            if tf > tn:
-                out[i, TUNNEL] = tf - tn
-                if want_jacobian:
-                    _add(jac, i, TUNNEL, 1.0, 1 if hf < zf else 3, hole_r, tf, o, d, hf >= zf)
-                    _add(jac, i, TUNNEL, -1.0, 1 if hn > zn else 3, hole_r, tn, o, d, hn <= zn)
-        # the nail: side (y, z) within the caps |x| <= half
-        nn, nf = _disc(o[1], o[2], d[1], d[2], nail_r)
-        cn, cf = _slab(o[0], d[0], half)
-        near_kind = 0 if nn >= cn else 2
-        far_kind = 0 if nf <= cf else 2
-        nn, nf = max(nn, cn), min(nf, cf)
-        if nf > nn:
-            lo, hi = max(nn, hn), min(nf, hf)
-            overlap = hi - lo if hi > lo else 0.0
-            out[i, MATERIAL] = nf - nn - overlap
-            out[i, HOLE] = overlap
-            if want_jacobian:
-                size_far = nail_r if far_kind == 0 else half
-                size_near = nail_r if near_kind == 0 else half
-                _add(jac, i, MATERIAL, 1.0, far_kind, size_far, nf, o, d)
-                _add(jac, i, MATERIAL, -1.0, near_kind, size_near, nn, o, d)
-                if overlap > 0.0:
-                    for sign, row in ((1.0, HOLE), (-1.0, MATERIAL)):
-                        if hf < nf:
-                            _add(jac, i, row, sign, 1, hole_r, hf, o, d)
-                        else:
-                            _add(jac, i, row, sign, far_kind, size_far, nf, o, d)
-                        if hn > nn:
-                            _add(jac, i, row, -sign, 1, hole_r, hn, o, d)
-                        else:
-                            _add(jac, i, row, -sign, near_kind, size_near, nn, o, d)
-        if want_jacobian:  # local [n, q x n] / (n . d) -> xray axes: each 3-block rotated by R
-            for row in range(4):
-                for block in (0, 3):
-                    a, b, c = jac[i, row, block], jac[i, row, block + 1], jac[i, row, block + 2]
-                    for k in range(3):
-                        jac[i, row, block + k] = rot[k, 0] * a + rot[k, 1] * b + rot[k, 2] * c
+        _local(dirs, i, rot, d)
+        _ray(o, d, rot, sizes, want_jacobian, out[i], jac[i] if want_jacobian else scratch)
+
+
+@numba.njit(cache=True, nogil=True)
+def _transmission(dirs, rot, pos, sizes, coeffs, extras, want_jacobian, t_out, d_out):
+    """``T = exp(-(mu L_mat + (k_h - k_t) L_hole + k_c L_canal + k_t L_tunnel))`` per ray into
+    ``t_out`` (N,) and, when asked, ``d_out`` (N, 6 + len(extras)): ``dT / d(tau, omega)`` then
+    ``dT`` by each extra (codes 0-4: k_h, k_c, r_c, k_t, h_t).  ``coeffs = (mu, k_h, k_c, k_t)``."""
+    mu, k_h, k_c, k_t = coeffs[0], coeffs[1], coeffs[2], coeffs[3]
+    w0, w1, w2, w3 = mu, k_h - k_t, k_c, k_t  # the lengths' weights in the exponent
+    o = _source(rot, pos)
+    d = np.empty(3)
+    out = np.empty(4)
+    jac = np.empty((4, 7))
+    for i in range(dirs.shape[0]):
+        _local(dirs, i, rot, d)
+        _ray(o, d, rot, sizes, want_jacobian, out, jac)
+        t = math.exp(-(w0 * out[MATERIAL] + w1 * out[HOLE] + w2 * out[CANAL] + w3 * out[TUNNEL]))
+        t_out[i] = t
+        if not want_jacobian:
+            continue
+        for k in range(6):
+            g = w0 * jac[MATERIAL, k] + w1 * jac[HOLE, k] + w2 * jac[CANAL, k]
+            d_out[i, k] = -t * (g + w3 * jac[TUNNEL, k])
+        for j in range(extras.shape[0]):
+            code = extras[j]
+            if code == 0:
+                v = -out[HOLE]
+            elif code == 1:
+                v = -out[CANAL]
+            elif code == 2:
+                v = -k_c * jac[CANAL, _SIZE]
+            elif code == 3:
+                v = out[HOLE] - out[TUNNEL]
+            else:
+                v = -k_t * jac[TUNNEL, _SIZE]
+            d_out[i, 6 + j] = t * v
 
 
 class PieceLengths(NamedTuple):
@@ -234,9 +298,65 @@ def piece_lengths(
     )
 
 
+def piece_transmission(
+    dirs: np.ndarray,
+    xray_from_hole: np.ndarray,
+    sizes_mm: tuple[float, float, float, float, float],
+    coefficients: tuple[float, float, float, float],
+    extras: tuple[str, ...] = (),
+    jacobian: bool = False,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The piece's transmission per ray and, optionally, its derivatives, in one pass.
+
+    Parameters
+    ----------
+    dirs : (N, 3) float64
+        Unit ray directions from the source, ``xray`` frame.
+    xray_from_hole : (4, 4)
+        Pose of the hole frame, mm.
+    sizes_mm : (R, H, r, rc, ht)
+        Nail radius, half-length, hole radius, canal radius, tunnel half-length (0: none), mm.
+    coefficients : (mu, k_h, k_c, k_t)
+        Attenuations, 1/mm: the nail's material, and the hole's, the canal's and the tunnel's
+        filling less the background's.
+    extras : names from :data:`EXTRA_CODES`
+        The extra parameters whose derivative columns follow the pose's.
+    jacobian : bool
+        Also return the derivatives.
+
+    Returns
+    -------
+    t : (N,) float64
+        ``exp(-(mu L_mat + (k_h - k_t) L_hole + k_c L_canal + k_t L_tunnel))``.
+    derivatives : (N, 6 + len(extras)) float32 or None
+        ``dT / d(tau, omega)`` (motion about the hole centre, ``xray`` axes, per mm and per
+        rad), then ``dT`` by each extra.
+    """
+    dirs = np.ascontiguousarray(dirs, dtype=np.float64)
+    rot = np.ascontiguousarray(xray_from_hole[:3, :3], dtype=np.float64)
+    pos = np.ascontiguousarray(xray_from_hole[:3, 3], dtype=np.float64)
+    codes = np.array([EXTRA_CODES[name] for name in extras], dtype=np.int64)
+    n = dirs.shape[0]
+    t = np.empty(n)
+    d = np.empty((n, 6 + codes.size) if jacobian else (1, 1), dtype=np.float32)
+    _transmission(
+        dirs,
+        rot,
+        pos,
+        np.asarray(sizes_mm, dtype=np.float64),
+        np.asarray(coefficients, dtype=np.float64),
+        codes,
+        jacobian,
+        t,
+        d,
+    )
+    return t, (d if jacobian else None)
+
+
 def warm_up() -> None:
     """Load the compiled kernel now (its first call holds Python's lock while it loads), e.g.
     before a robot whose heartbeat thread must keep running is connected."""
     dirs = np.array([[0.0, 0.0, 1.0]])
     out, jac = np.empty((1, 4)), np.empty((1, 4, 7))
     _lengths(dirs, np.eye(3), np.array([0.0, 0.0, 500.0]), np.ones(5), True, out, jac)
+    piece_transmission(dirs, np.eye(4), (1.0, 1.0, 0.5, 2.0, 2.0), (0.1, 0, 0, 0), ("k_t",), True)
