@@ -7,25 +7,31 @@ nail's bend (an arc of a few mm over 200 mm) does not misfit.  In a region of in
 hole (``ROI_ALONG_MM`` along the nail, the nail's width plus ``ROI_MARGIN_MM`` across) the expected
 grey levels are
 
-    m(u, v) = exp(P(u, v)) * G_sigma * exp(-mu L_material - k_t (L_tunnel - L_hole))
+    m(u, v) = exp(P(u, v)) * G_sigma * exp(-mu L_material - k_c L_canal)
 
 with the exact ray lengths of :mod:`navigation.recovery.projection` (which agrees with the
 renderer's ``models.raycast``), ``mu`` the nail material's attenuation less that of the marrow it
-displaces, ``P`` a quadratic background (log grey levels) fitted jointly, ``G_sigma`` the
-detector's Gaussian blur (``blur_sigma_px``) and a *tunnel* term: along the hole's line of sight
-beyond the nail (half-length ``h_t``) the filling may differ from the bone around it by ``k_t``
-(both fitted; in the twin the hole's cut runs 11 mm either side of the hole centre, through the
-bone).  The fit maximises the Poisson likelihood of the grey levels (the gain from the shot's
-own noise), by Levenberg-Marquardt / Fisher scoring with the exact Jacobian
+displaces, ``P`` a smooth background (log grey levels: cubic B-splines along the nail times a
+quadratic across, :data:`navigation.recovery.piecefit.BACKGROUND`) fitted jointly, ``G_sigma`` the
+detector's Gaussian blur (``blur_sigma_px``) and a *canal* term: the reamed medullary canal
+around the nail (radius ``r_c``, a prior of 0.5 +- 0.5 mm beyond the nail's) whose filling may
+differ from the bone beyond it by ``k_c`` (both fitted): its edge, half a millimetre outside the
+nail's, would otherwise bias the nail's apparent width and with it the depth.  The fit
+maximises the Poisson likelihood of the grey levels (the gain from the shot's own noise), by
+Levenberg-Marquardt / Fisher scoring with the exact Jacobian
 (:mod:`navigation.recovery.piecefit`); least squares on square-root counts, the first version's
 choice, is biased in the nearly black nail (a fraction of a quantum per pixel).
 
 Initialisation: the fronto-parallel detectors (:func:`navigation.recovery.frontoparallel.
 detect_holes`): the band's width gives the depth, the two hole centres the nail's direction, each
-ellipse's ratio the tilt of the hole from its ray.  A tilt and its mirror (about the hole centre)
-give the same picture up to perspective (the near rim is magnified about 2 % more than the far
-one), so both are fitted and the one with the lower cost is kept; ``sign_margin`` is their cost
-difference in deviance units (noise variances).
+ellipse's ratio the tilt of the hole from its ray; the depth is then taken from a short scan
+along the ray (the apparent width puts it a few per cent deep).  A tilt and its mirror (about the
+hole centre) give the same picture up to perspective (the near rim is magnified about 2 % more
+than the far one), so both are fitted and the one with the lower cost is kept; ``sign_margin`` is
+their cost difference in deviance units (noise variances).  Coarse to fine: every start is first
+fitted on the shot binned 2 x 2 (and a hole with no answer near another's best also from that
+orientation); the distinct answers are refined on the shot itself, where the costs, margins and
+checks are taken.  The fits of a pass run on ``FIT_THREADS`` threads.
 
 Quality per hole: ``chi`` (Pearson residual RMS, the noise level estimated from the shot's own
 neighbouring-pixel differences: about 1 for a good fit), ``sign_margin``, ``tilt_deg`` (from the
@@ -42,16 +48,26 @@ The shot must be undistorted (or ``distortion`` given, for which the detector st
 from __future__ import annotations
 
 import contextlib
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from threadpoolctl import threadpool_limits
 
 from models.materials import load_attenuation_table
 from models.nail import NailDesign
 from navigation.calibration.distortion import Distortion
 from navigation.geometry import Axis
 from navigation.recovery.frontoparallel import _undistort, detect_holes, hole_tilt_deg
-from navigation.recovery.piecefit import PieceFit, PieceModel, Roi, fit_piece
+from navigation.recovery.piecefit import (
+    STOP_DECREASE_NOISE_VAR,
+    PieceFit,
+    PieceModel,
+    Roi,
+    fit_piece,
+    start_cost,
+)
 from navigation.recovery.result import HoleEstimate, Recovery, RecoveryRefused, check_shot
 
 __all__ = ["METHOD", "fit_hole", "recover_model"]
@@ -63,6 +79,14 @@ SEGMENT_HALF_MM = 20.0  # the straight nail piece modelled around each hole
 BLUR_SIGMA_PX = 1.0  # focal spot and detector blur of the calibrated C-arm (about 0.99 px)
 BACKGROUND_DEGREE = 2
 MAX_CHI = 1.6  # Pearson residual RMS
+# every start is first fitted on 2 x 2 binned pixels (a quarter of the work); the distinct
+# answers are then refined on the shot itself, where costs, margins and checks are taken
+COARSE_BIN = 2
+FIT_THREADS = 2  # the fits of a pass run on this many threads
+COARSE_STOP_DECREASE = 1.0  # noise variances: the coarse fits need only reach the basin
+# the nail's apparent width puts a start a few per cent too deep (its edges' gradient peaks lie
+# inside the silhouette); the depths tried along the hole's ray before fitting, as fractions
+DEPTH_SCAN = tuple(np.linspace(0.95, 1.01, 7))
 MIN_SIGN_MARGIN = 25.0  # cost difference (noise variances) needed to pick one of two mirrors
 SAME_AXIS_DEG = 0.3  # mirror candidates closer than this are one answer
 MAX_NAIL_AXIS_SPREAD_DEG = 3.0
@@ -92,10 +116,38 @@ def fit_hole(
     hole_r: float,
     mu: float,
     sigma: float = BLUR_SIGMA_PX,
+    extras: np.ndarray | None = None,
+    background: np.ndarray | None = None,
+    stop_decrease: float = STOP_DECREASE_NOISE_VAR,
 ) -> PieceFit:
-    """Least-squares pose (and background) of one hole's nail piece from ``start`` (4, 4)."""
+    """Least-squares pose (and background) of one hole's nail piece from ``start`` (4, 4);
+    ``extras`` and ``background`` optionally start those (e.g. from a coarse fit); the fit
+    stops when a step gains less than ``stop_decrease`` noise variances."""
     piece = PieceModel(nail.diameter_mm / 2, SEGMENT_HALF_MM, hole_r, mu, sigma)
-    return fit_piece(roi, start, piece)
+    return fit_piece(roi, start, piece, background, extras=extras, stop_decrease=stop_decrease)
+
+
+def _refined(view: _HoleView, coarse: PieceFit, nail, hole_r, mu, sigma) -> PieceFit:
+    """``coarse`` (a fit on the binned shot) refined on the shot, from its pose, extras and
+    background (a binned pixel holds ``COARSE_BIN**2`` pixels' counts)."""
+    background = None
+    if coarse.background.shape == view.roi.unit.shape:
+        background = coarse.background - np.log(COARSE_BIN**2) * view.roi.unit
+    return fit_hole(
+        view.roi, coarse.xray_from_hole, nail, hole_r, mu, sigma, coarse.extras, background
+    )
+
+
+def binned(values: np.ndarray, K: np.ndarray, sigma: float, b: int = COARSE_BIN):
+    """The shot summed over ``b`` x ``b`` pixels (still Poisson quanta times the gain), its
+    intrinsics (px of the binned grid) and the blur there: the detector's ``sigma`` (px) and the
+    binning's own spread ((b^2 - 1) / 12 px^2), in binned px."""
+    h, w = values.shape[0] // b * b, values.shape[1] // b * b
+    coarse = values[:h, :w].astype(np.float64).reshape(h // b, b, w // b, b).sum(axis=(1, 3))
+    K_coarse = K.copy()
+    K_coarse[:2] /= b
+    K_coarse[:2, 2] = (K[:2, 2] - (b - 1) / 2) / b
+    return coarse, K_coarse, float(np.sqrt(sigma**2 + (b * b - 1) / 12) / b)
 
 
 def _back_project_direction(K_inv, centre_px, step_px, depth):
@@ -246,71 +298,174 @@ def _choose_jointly(candidates: list[list[PieceFit]]) -> tuple[list[PieceFit], l
     return list(chosen), margins
 
 
-def _fit_all(values, K, nail, band, ellipses, initial, sigma):
-    f = float(K[0, 0] + K[1, 1]) / 2
-    K_inv = np.linalg.inv(K)
-    mu = _mu_effective(nail)
-    centres = [np.array(e.centre_px, dtype=np.float64) for e in ellipses]
+@dataclass(frozen=True)
+class _HoleView:
+    """One hole's regions of interest (full and binned), detected centre (mm) and unit ray."""
+
+    roi: Roi
+    coarse: Roi
+    centre: np.ndarray
+    ray: np.ndarray
+    starts: list[np.ndarray]
+
+
+def _along_direction(band, centres):
     along = band.direction.copy()
     if len(centres) >= 2:
         along = centres[-1] - centres[0]  # toward proximal
     elif np.dot(along, centres[0] - np.mean(band.extent_px) * band.direction) < 0:
         along = -along
-    along /= np.linalg.norm(along)
-    estimates, fits, worst, rois = [], [], 0.0, []
-    for hole, ellipse, c_px in zip(nail.holes, ellipses, centres, strict=True):
-        t = float(c_px @ band.direction)
-        width = float(band.width_at(np.array([t]))[0])
-        depth = f * nail.diameter_mm / max(width, 1.0)
-        ray = K_inv @ np.r_[c_px, 1.0]
-        centre = ray / ray[2] * depth
-        ray = ray / np.linalg.norm(ray)
-        x_hint = _back_project_direction(K_inv, c_px, along, depth)
-        scale = f / depth  # px per mm at the nail
-        roi = Roi(
-            values,
-            K,
-            c_px,
-            along,
-            ROI_ALONG_MM * scale,
-            (nail.diameter_mm / 2 + ROI_MARGIN_MM) * scale,
+    return along / np.linalg.norm(along)
+
+
+def _hole_view(values, coarse, K, K_coarse, nail, band, hole, ellipse, c_px, along, initial):
+    f = float(K[0, 0] + K[1, 1]) / 2
+    K_inv = np.linalg.inv(K)
+    width = float(band.width_at(np.array([float(c_px @ band.direction)]))[0])
+    depth = f * nail.diameter_mm / max(width, 1.0)
+    ray = K_inv @ np.r_[c_px, 1.0]
+    centre = ray / ray[2] * depth
+    ray = ray / np.linalg.norm(ray)
+    x_hint = _back_project_direction(K_inv, c_px, along, depth)
+    scale = f / depth  # px per mm at the nail
+    half_along = ROI_ALONG_MM * scale
+    half_across = (nail.diameter_mm / 2 + ROI_MARGIN_MM) * scale
+    roi = Roi(values, K, c_px, along, half_along, half_across)
+    b = COARSE_BIN
+    roi_coarse = Roi(
+        coarse, K_coarse, (c_px - (b - 1) / 2) / b, along, half_along / b, half_across / b
+    )
+    if hole.name in initial:
+        starts = [np.asarray(initial[hole.name], dtype=np.float64)]
+    else:
+        tilt = np.radians(hole_tilt_deg(ellipse.axis_ratio, nail, hole.diameter_mm))
+        lean = _back_project_direction(K_inv, c_px, ellipse.minor_direction, depth)
+        lean -= ray * (lean @ ray)
+        lean /= np.linalg.norm(lean)
+        starts = [
+            _frame(ray + s * np.tan(max(tilt, np.radians(1.0))) * lean, x_hint, centre)
+            for s in (1.0, -1.0)
+        ]
+    return _HoleView(roi, roi_coarse, centre, ray, starts)
+
+
+def _distinct(fits: list[PieceFit]) -> list[PieceFit]:
+    """The lowest-cost fit of each group whose hole axes agree within ``SAME_AXIS_DEG``."""
+    kept: list[PieceFit] = []
+    for fit in sorted(fits, key=lambda f: f.cost):
+        z = fit.xray_from_hole[:3, 2]
+        if all(_angle_deg(z, k.xray_from_hole[:3, 2]) >= SAME_AXIS_DEG for k in kept):
+            kept.append(fit)
+    return kept
+
+
+def _at_depth(pose: np.ndarray, factor: float) -> np.ndarray:
+    """``pose`` moved along its centre's ray from the source (the ``xray`` origin) by
+    ``factor``."""
+    out = pose.copy()
+    out[:3, 3] *= factor
+    return out
+
+
+def _best_depth(view: _HoleView, start, nail, hole_r, mu, sigma) -> float:
+    """The ``DEPTH_SCAN`` fraction whose start scores best on the binned shot."""
+    piece = PieceModel(nail.diameter_mm / 2, SEGMENT_HALF_MM, hole_r, mu, sigma)
+    costs = [start_cost(view.coarse, _at_depth(start, f), piece) for f in DEPTH_SCAN]
+    return float(DEPTH_SCAN[int(np.argmin(costs))])
+
+
+def _in_parallel(jobs: list) -> list:
+    """Run the fits ``jobs`` (callables) on up to ``FIT_THREADS`` threads, results in order: the
+    ray kernel, the blur and numpy's array work release Python's lock, so the holes' fits share
+    the cores."""
+    if len(jobs) <= 1 or FIT_THREADS <= 1:
+        return [job() for job in jobs]
+    # BLAS's own threads on the small normal equations would only contend with ours
+    with threadpool_limits(1, user_api="blas"), ThreadPoolExecutor(FIT_THREADS) as pool:
+        return list(pool.map(lambda job: job(), jobs))
+
+
+def _grouped(flat: list, keys: list[int], n: int) -> list[list]:
+    groups: list[list] = [[] for _ in range(n)]
+    for key, item in zip(keys, flat, strict=True):
+        groups[key].append(item)
+    return groups
+
+
+def _candidates(views, nail, mu, sigma, sigma_coarse, initial):
+    """Per hole, the fits on the shot: a given start fitted there alone; otherwise both mirror
+    starts and (a second pass) the other holes' best orientation on the binned shot, whose
+    distinct answers are refined on the shot."""
+    radii = [h.diameter_mm / 2 for h in nail.holes]
+    n = len(views)
+
+    def fit(i, start):
+        if initial:
+            return lambda: fit_hole(views[i].roi, start, nail, radii[i], mu, sigma)
+        return lambda: fit_hole(
+            views[i].coarse,
+            start,
+            nail,
+            radii[i],
+            mu,
+            sigma_coarse,
+            stop_decrease=COARSE_STOP_DECREASE,
         )
-        if hole.name in initial:
-            starts = [np.asarray(initial[hole.name], dtype=np.float64)]
-        else:
-            tilt = np.radians(hole_tilt_deg(ellipse.axis_ratio, nail, hole.diameter_mm))
-            lean = _back_project_direction(K_inv, c_px, ellipse.minor_direction, depth)
-            lean -= ray * (lean @ ray)
-            lean /= np.linalg.norm(lean)
-            starts = [
-                _frame(ray + s * np.tan(max(tilt, np.radians(1.0))) * lean, x_hint, centre)
-                for s in (1.0, -1.0)
-            ]
-        fits_here = [fit_hole(roi, s, nail, hole.diameter_mm / 2, mu, sigma) for s in starts]
-        rois.append((roi, fits_here, centre, ray))
-    # a second pass: each hole also starts from the other holes' best orientation (the holes of
-    # one nail are parallel to within the bend and torsion, well under a degree)
-    if len(rois) > 1 and not initial:
-        bests = [min(fits_here, key=lambda fit: fit.cost) for _, fits_here, _, _ in rois]
-        for i, (roi, fits_here, centre, _) in enumerate(rois):
-            for j, other in enumerate(bests):
-                if j == i:
-                    continue
-                start = other.xray_from_hole.copy()
-                start[:3, 3] = centre
-                fits_here.append(
-                    fit_hole(roi, start, nail, nail.holes[i].diameter_mm / 2, mu, sigma)
-                )
-    chosen, margins = _choose_jointly([fits_here for _, fits_here, _, _ in rois])
-    for hole, (roi, _, centre, ray), best, margin in zip(
-        nail.holes, rois, chosen, margins, strict=True
-    ):
+
+    keys = [i for i, v in enumerate(views) for _ in v.starts]
+    starts = [s for v in views for s in v.starts]
+    if not initial:  # one depth per hole (its mirror starts share the centre)
+        depths = [
+            _best_depth(v, v.starts[0], nail, r, mu, sigma_coarse)
+            for v, r in zip(views, radii, strict=True)
+        ]
+        starts = [_at_depth(s, depths[i]) for i, s in zip(keys, starts, strict=True)]
+    first = _grouped(_in_parallel([fit(i, s) for i, s in zip(keys, starts, strict=True)]), keys, n)
+    if initial:
+        return first
+    # the holes of one nail are parallel to within the bend and torsion, well under a degree: a
+    # hole with no answer that close to another hole's best also starts from that orientation
+    bests = [min(fits, key=lambda f: f.cost) for fits in first]
+    cross_keys, cross = [], []
+    for i in range(n):
+        for j, other in enumerate(bests):
+            z = other.xray_from_hole[:3, 2]
+            if j == i or any(
+                _angle_deg(z, f.xray_from_hole[:3, 2]) <= MAX_HOLE_AXIS_SPREAD_DEG for f in first[i]
+            ):
+                continue
+            start = other.xray_from_hole.copy()
+            start[:3, 3] = bests[i].xray_from_hole[:3, 3]
+            cross_keys.append(i)
+            cross.append(fit(i, start))
+    second = _grouped(_in_parallel(cross), cross_keys, n)
+    coarse = [a + b for a, b in zip(first, second, strict=True)]
+    distinct = [(i, c) for i in range(n) for c in _distinct(coarse[i])]
+    refined = _in_parallel(
+        [lambda i=i, c=c: _refined(views[i], c, nail, radii[i], mu, sigma) for i, c in distinct]
+    )
+    return _grouped(refined, [i for i, _ in distinct], n)
+
+
+def _fit_all(values, K, nail, band, ellipses, initial, sigma):
+    mu = _mu_effective(nail)
+    centres = [np.array(e.centre_px, dtype=np.float64) for e in ellipses]
+    along = _along_direction(band, centres)
+    coarse, K_coarse, sigma_coarse = binned(values, K, sigma)
+    views = [
+        _hole_view(values, coarse, K, K_coarse, nail, band, hole, ellipse, c_px, along, initial)
+        for hole, ellipse, c_px in zip(nail.holes, ellipses, centres, strict=True)
+    ]
+    candidates = _candidates(views, nail, mu, sigma, sigma_coarse, initial)
+    chosen, margins = _choose_jointly(candidates)
+    estimates, fits, worst = [], [], 0.0
+    for hole, view, best, margin in zip(nail.holes, views, chosen, margins, strict=True):
         frame = best.xray_from_hole
         point, direction = frame[:3, 3], frame[:3, 2]
         if direction[2] < 0:
             direction = -direction
-        offset = point - centre
-        moved = float(np.linalg.norm(offset - ray * (offset @ ray)))
+        offset = point - view.centre
+        moved = float(np.linalg.norm(offset - view.ray * (offset @ view.ray)))
         worst = max(worst, best.chi)
         fits.append(best)
         estimates.append(
@@ -324,8 +479,8 @@ def _fit_all(values, K, nail, band, ellipses, initial, sigma):
                     "depth_mm": float(point[2]),
                     "moved_mm": moved,
                     "n_px": float(best.n_px),
-                    "noise_sqrt_counts": roi.noise,
+                    "noise_sqrt_counts": view.roi.noise,
                 },
             )
         )
-    return estimates, worst, fits, [roi for roi, _, _, _ in rois]
+    return estimates, worst, fits, [view.roi for view in views]

@@ -28,6 +28,7 @@ from navigation.recovery.piecefit import (
     initial_background,
     initial_extras,
     moved,
+    prior_terms,
 )
 
 __all__ = ["View", "ViewsFit", "fit_piece_views"]
@@ -81,14 +82,16 @@ def fit_piece_views(
             views, _states(pose, views, extras, betas), widths, strict=True
         ):
             r, jac, c = _evaluate(view.roi, state, piece, jacobian)
-            cost += c
-            rows.append(r)
+            prior, prior_jac = prior_terms(state.extras, piece)
+            cost += c + float(prior @ prior)
+            rows.extend([r, prior])
             if jacobian:
                 rot = view.xray_from_xray1[:3, :3]
-                full = np.zeros((r.size, n_params))
-                full[:, :3] = jac[:, :3] @ rot
-                full[:, 3:6] = jac[:, 3:6] @ rot
-                full[:, offset : offset + width] = jac[:, 6:]
+                full = np.zeros((r.size + prior.size, n_params))
+                full[: r.size, :3] = jac[:, :3] @ rot
+                full[: r.size, 3:6] = jac[:, 3:6] @ rot
+                full[: r.size, offset : offset + width] = jac[:, 6:]
+                full[r.size :, offset : offset + n_extra] = prior_jac
                 jacs.append(full)
             offset += width
         r = np.concatenate(rows)
@@ -130,8 +133,8 @@ def fit_piece_views(
             break
         r, jac, cost = evaluate(pose, extras, betas, True)
     chis, start_row = [], 0
-    for view in views:
+    for view, extra in zip(views, extras, strict=True):
         part = r[start_row : start_row + view.roi.n_px]
         chis.append(float(np.sqrt(np.mean(part**2))))
-        start_row += view.roi.n_px
+        start_row += view.roi.n_px + prior_terms(extra, piece)[0].size
     return ViewsFit(pose, float(cost), tuple(chis), iterations)

@@ -3,19 +3,19 @@ solver over the piece's 6-DOF pose and a smooth background.
 
 In the region of interest (ROI) around a hole the expected counts of pixel ``(u, v)`` are
 
-    m(u, v) = exp(P(u, v)) * G_sigma * exp(-mu * L(u, v; pose))
+    m(u, v) = exp(P(u, v)) * G_sigma * exp(-mu * L(u, v; pose) - E)
 
 with ``L`` the ray's length through the nail piece minus its hole
-(:func:`navigation.recovery.projection.piece_lengths`), ``mu`` the nail's attenuation less that
-of the marrow it displaces (1/mm), ``P`` a polynomial background of log-counts and ``G_sigma``
-the detector's Gaussian blur (px).  Residuals are taken in square-root counts, where the
-Poisson noise has a constant variance.  The Jacobian is exact: the blur is linear, so the pose
-columns are the blurred ``-mu T dL/dpose`` (``T = exp(-mu L)``), and the background columns are
-``m / 2`` times the basis.
+(:func:`navigation.recovery.projection.piece_transmission`), ``mu`` the nail's attenuation less
+that of the marrow it displaces (1/mm), ``E`` the enabled extras (``EXTRAS``: the canal by
+default), ``P`` a smooth background of log-counts (``BACKGROUND``) and ``G_sigma`` the detector's
+Gaussian blur (px).  The cost is the Poisson deviance of the grey levels (``NOISE_MODEL``).  The
+Jacobian is exact: the blur is linear, so the pose columns are the blurred ``dT/dpose``
+(``T = exp(-mu L - E)``), and the background columns are ``m`` times the basis.
 
-The solver is Levenberg-Marquardt on the normal equations (12 or so unknowns, some 10^4
-pixels), with the pose updated on the manifold: ``R <- exp(omega) R``, ``p <- p + tau`` (``xray``
-axes, rotation about the hole centre).
+The solver is Levenberg-Marquardt on the normal equations (some 35 unknowns, some 10^4
+pixels; Nielsen's damping update), with the pose updated on the manifold: ``R <- exp(omega) R``,
+``p <- p + tau`` (``xray`` axes, rotation about the hole centre).
 """
 
 from __future__ import annotations
@@ -26,10 +26,10 @@ import cv2
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from navigation.recovery.projection import CANAL, HOLE, MATERIAL, TUNNEL, piece_lengths
+from navigation.recovery.projection import piece_transmission
 from navigation.recovery.result import RecoveryRefused
 
-__all__ = ["BACKGROUND_DEGREE", "PieceFit", "Roi", "fit_piece", "moved"]
+__all__ = ["BACKGROUND_DEGREE", "PieceFit", "Roi", "fit_piece", "moved", "start_cost"]
 
 BACKGROUND_DEGREE = 2
 ROI_PAD_PX = 4  # box beyond the ROI's oriented rectangle: the blur's reach
@@ -39,7 +39,10 @@ MAX_ITERATIONS = 40
 STOP_DECREASE_NOISE_VAR = 0.1
 LAMBDA_MIN = 1e-4  # damping floor: a rejected step costs one evaluation to climb back
 NOISE_MODEL = "poisson"
-EXTRAS: tuple[str, ...] = ("tunnel",)
+# the canal (the reamed medullary canal around the nail, whose filling differs from the cortex
+# beyond it): its edge lies half a millimetre outside the nail's and, left to the smooth
+# background, biased the nail's apparent width and so the depth (1.3 mm at the hole at 45 mm)
+EXTRAS: tuple[str, ...] = ("canal",)
 _EXTRA_PARAMS = {"hole": ("k_h",), "canal": ("k_c", "r_c"), "tunnel": ("k_t", "h_t")}
 
 
@@ -59,6 +62,25 @@ def extra_bounds(piece: PieceModel) -> dict[str, tuple[float, float]]:
         "k_t": (-0.2, 0.2),
         "h_t": (r + 0.5, r + 12.0),
     }
+
+
+def extra_priors(piece: PieceModel) -> dict[str, tuple[float, float]]:
+    """Gaussian priors (mean, sd) on the extras the image may leave free: the canal's radius
+    0.5 +- 0.5 mm beyond the nail's (the canal is reamed 0.5-1.5 mm over the nail's diameter,
+    docs/models.md §2), free where the canal's contrast is nil (in cancellous bone)."""
+    return {"r_c": (piece.nail_radius_mm + 0.5, 0.5)}
+
+
+def prior_terms(extras: np.ndarray, piece: PieceModel) -> tuple[np.ndarray, np.ndarray]:
+    """The priors' residuals (k,) (in standard deviations, added to the cost squared) and their
+    derivatives (k, n_extras) in the extras."""
+    priors = extra_priors(piece)
+    rows = [(j, *priors[name]) for j, name in enumerate(extra_names()) if name in priors]
+    residuals = np.array([(extras[j] - mean) / sd for j, mean, sd in rows])
+    jacobian = np.zeros((len(rows), extras.size))
+    for i, (j, _, sd) in enumerate(rows):
+        jacobian[i, j] = 1.0 / sd
+    return residuals, jacobian
 
 
 def initial_extras(piece: PieceModel) -> np.ndarray:
@@ -177,92 +199,63 @@ class Roi:
         names = extra_names()
         extras = initial_extras(piece) if extras is None else extras
         value = dict(zip(names, extras, strict=True))
-        lengths = piece_lengths(
-            self.dirs,
-            xray_from_hole,
+        sizes = (
             piece.nail_radius_mm,
             piece.half_length_mm,
             piece.hole_radius_mm,
-            jacobian,
             value.get("r_c", 0.0),
             value.get("h_t", 0.0),
         )
-        mu = piece.mu_per_mm
-        k_h, k_c, k_t = value.get("k_h", 0.0), value.get("k_c", 0.0), value.get("k_t", 0.0)
-        exponent = -mu * lengths.material
-        if k_h != 0.0 or k_t != 0.0:
-            exponent -= (k_h - k_t) * lengths.hole
-        if k_c != 0.0:
-            exponent -= k_c * lengths.canal
-        if k_t != 0.0:
-            exponent -= k_t * lengths.tunnel
-        t = np.exp(exponent)
+        coefficients = (
+            piece.mu_per_mm,
+            value.get("k_h", 0.0),
+            value.get("k_c", 0.0),
+            value.get("k_t", 0.0),
+        )
+        t, dt = piece_transmission(self.dirs, xray_from_hole, sizes, coefficients, names, jacobian)
         sigma = piece.blur_sigma_px
-        if not jacobian:
-            image = t.reshape(self.shape)
-            if sigma > 0:
-                image = cv2.GaussianBlur(image, (0, 0), sigma)
-            return image[self.mask], None
-        jl = lengths.jacobian
-        n_cols = 7 + len(names)
-        stack = np.empty((t.size, n_cols))
-        stack[:, 0] = t
-        stack[:, 1:7] = -mu * jl[:, MATERIAL, :6]
-        if k_h != 0.0 or k_t != 0.0:
-            stack[:, 1:7] -= (k_h - k_t) * jl[:, HOLE, :6]
-        if k_c != 0.0:
-            stack[:, 1:7] -= k_c * jl[:, CANAL, :6]
-        if k_t != 0.0:
-            stack[:, 1:7] -= k_t * jl[:, TUNNEL, :6]
-        columns = {
-            "k_h": -lengths.hole,
-            "k_c": -lengths.canal,
-            "r_c": -k_c * jl[:, CANAL, 6],
-            "k_t": lengths.hole - lengths.tunnel,
-            "h_t": -k_t * jl[:, TUNNEL, 6],
-        }
-        for j, name in enumerate(names):
-            stack[:, 7 + j] = columns[name]
-        stack[:, 1:] *= t[:, None]
-        stack = stack.reshape(*self.shape, n_cols)
-        if sigma > 0:  # the derivatives need no float64 precision: blur them in float32
-            value = cv2.GaussianBlur(stack[:, :, 0], (0, 0), sigma)[self.mask]
-            derivs = cv2.GaussianBlur(stack[:, :, 1:].astype(np.float32), (0, 0), sigma)
-            return value, derivs[self.mask].astype(np.float64)
-        inside = stack[self.mask]
-        return inside[:, 0], inside[:, 1:]
+        if sigma <= 0:
+            return t[self.mask.ravel()], (None if dt is None else dt[self.mask.ravel()])
+        value = cv2.GaussianBlur(t.reshape(self.shape), (0, 0), sigma)[self.mask]
+        if dt is None:
+            return value, None
+        # the derivatives need no float64 precision: blurred in float32
+        derivs = cv2.GaussianBlur(dt.reshape(*self.shape, dt.shape[1]), (0, 0), sigma)
+        return value, derivs[self.mask].astype(np.float64)
 
 
-BACKGROUND = {"kind": "poly", "degree": BACKGROUND_DEGREE, "knots": (4, 3)}
+# the log-background: cubic B-splines along the nail (``knots`` intervals over the ROI) times a
+# polynomial across it.  A quadratic over the whole ROI could not follow the bone's own edges
+# along the nail (the metaphysis' cancellous front, the cortex thinning) and biased the hole
+# behind them by 0.3 deg; "poly" (a full polynomial of ``degree``) is kept for comparison.
+BACKGROUND = {"kind": "spline_poly", "degree": BACKGROUND_DEGREE, "knots": 6}
 
 
 def _background_basis(s, c, half_s, half_c):
     """(M, n) basis of the log-background at along/across offsets (px) and the coefficients
     ``unit`` (n,) of the constant 1."""
-    kind = BACKGROUND["kind"]
-    if kind == "poly":
+    degree = BACKGROUND["degree"]
+    if BACKGROUND["kind"] == "poly":
         scale = max(half_s, half_c)
         un, vn = s / scale, c / scale
-        degree = BACKGROUND["degree"]
         terms = [un**i * vn**j for i in range(degree + 1) for j in range(degree + 1 - i)]
         unit = np.zeros(len(terms))
         unit[0] = 1.0
         return np.ascontiguousarray(np.stack(terms, axis=1)), unit
     from scipy.interpolate import BSpline
 
-    def design(x, half, n_int):
-        k = 3
-        inner = np.linspace(-half - 1, half + 1, n_int + 1)
-        h = inner[1] - inner[0]
-        t = np.r_[inner[0] - h * np.arange(k, 0, -1), inner, inner[-1] + h * np.arange(1, k + 1)]
-        return BSpline.design_matrix(x, t, k).toarray()
-
-    bs = design(s, half_s, BACKGROUND["knots"][0])
-    bc = design(c, half_c, BACKGROUND["knots"][1])
-    basis = (bs[:, :, None] * bc[:, None, :]).reshape(len(s), -1)
-    keep = basis.max(0) > 1e-3
-    basis = basis[:, keep]
-    return np.ascontiguousarray(basis), np.ones(basis.shape[1])
+    k, n_intervals = 3, BACKGROUND["knots"]
+    inner = np.linspace(-half_s - 1, half_s + 1, n_intervals + 1)
+    h = inner[1] - inner[0]
+    knots = np.r_[inner[0] - h * np.arange(k, 0, -1), inner, inner[-1] + h * np.arange(1, k + 1)]
+    along = BSpline.design_matrix(s, knots, k).toarray()
+    along = along[:, along.max(0) > 1e-3]
+    vn = c / half_c
+    across = np.stack([vn**j for j in range(degree + 1)], axis=1)
+    basis = (along[:, :, None] * across[:, None, :]).reshape(len(s), -1)
+    unit = np.zeros(basis.shape[1])
+    unit[:: across.shape[1]] = 1.0  # the splines sum to 1 (partition of unity)
+    return np.ascontiguousarray(basis), unit
 
 
 @dataclass(frozen=True)
@@ -347,28 +340,52 @@ def initial_background(roi: Roi, pose: np.ndarray, piece: PieceModel) -> np.ndar
     return np.log(max(level, 1.0)) * roi.unit  # basis @ unit = 1
 
 
+def start_cost(roi: Roi, pose: np.ndarray, piece: PieceModel) -> float:
+    """The cost (noise variances) of ``pose`` (4, 4) with the starting background and extras:
+    a cheap score to compare starts by."""
+    state = _State(pose, initial_extras(piece), initial_background(roi, pose, piece))
+    return _evaluate(roi, state, piece, False)[2]
+
+
 def fit_piece(
     roi: Roi,
     start: np.ndarray,
     piece: PieceModel,
     background: np.ndarray | None = None,
     max_iterations: int = MAX_ITERATIONS,
+    extras: np.ndarray | None = None,
+    stop_decrease: float = STOP_DECREASE_NOISE_VAR,
 ) -> PieceFit:
     """Least-squares pose (and background) of the nail piece from ``start`` (4, 4).
 
+    ``background`` and ``extras`` start the background coefficients and the extras (default:
+    :func:`initial_background`, :func:`initial_extras`).
+
     Levenberg-Marquardt with Marquardt's diagonal scaling; a trial step is evaluated without
     its Jacobian, which is computed once the step is accepted.  Stops when an accepted step
-    gains less than ``STOP_DECREASE_NOISE_VAR`` noise variances, when no step gains, or after
+    gains less than ``stop_decrease`` noise variances, when no step gains, or after
     ``max_iterations`` evaluations.
     """
     pose = np.asarray(start, dtype=np.float64).copy()
     beta = initial_background(roi, pose, piece) if background is None else background.copy()
-    state = _State(pose, initial_extras(piece), beta)
+    extras = initial_extras(piece) if extras is None else np.array(extras, dtype=np.float64)
+    state = _State(pose, extras, beta)
     limits = extra_bounds(piece)
     bounds = [limits[name] for name in extra_names()]
-    r, jac, cost = _evaluate(roi, state, piece, True)
-    enough = STOP_DECREASE_NOISE_VAR
-    lam = 1e-3
+
+    def evaluate(state: _State, jacobian: bool):
+        r, jac, cost = _evaluate(roi, state, piece, jacobian)
+        prior, prior_jac = prior_terms(state.extras, piece)
+        cost += float(prior @ prior)
+        if jacobian and prior.size:
+            rows = np.zeros((prior.size, jac.shape[1]))
+            rows[:, 6 : 6 + state.extras.size] = prior_jac
+            r, jac = np.r_[r, prior], np.vstack([jac, rows])
+        return r, jac, cost
+
+    r, jac, cost = evaluate(state, True)
+    enough = stop_decrease
+    lam, growth = 1e-3, 2.0
     iterations = 1
     while iterations < max_iterations:
         a = jac.T @ jac
@@ -385,17 +402,22 @@ def fit_piece(
             if predicted < 0.5 * enough:
                 break  # converged: no step can gain enough
             trial = state.stepped(step, bounds)
-            _, _, new_cost = _evaluate(roi, trial, piece, False)
+            _, _, new_cost = evaluate(trial, False)
             iterations += 1
             if new_cost < cost:
                 decrease = cost - new_cost
                 state, cost = trial, new_cost
-                lam = max(lam / 3.0, LAMBDA_MIN)
+                # Nielsen's damping update: shrink as far as the model predicted the gain
+                rho = decrease / predicted
+                lam = max(lam * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), LAMBDA_MIN)
+                growth = 2.0
                 break
-            lam *= 10.0
+            lam *= growth
+            growth *= 2.0
         if decrease < enough:
             break
-        r, jac, cost = _evaluate(roi, state, piece, True)
+        r, jac, cost = evaluate(state, True)
+    r = r[: roi.n_px]  # the pixels' residuals (the priors' rows follow)
     chi = float(np.sqrt(np.mean(r**2)))  # Pearson (or sqrt-domain) residual RMS: 1 if it fits
     normal = jac[:, :6].T @ jac[:, :6]
     return PieceFit(

@@ -74,8 +74,17 @@ def test_derivatives_match_central_differences():
             assert np.count_nonzero(~close) <= 10, (row, k)
 
 
+def _lateral_pose() -> np.ndarray:
+    """A hole seen as in a lateral shot: the nail across the image, the hole tilted ~10 deg from
+    the ray."""
+    pose = np.eye(4)
+    pose[:3, :3] = Rotation.from_rotvec([0.1, -0.15, 0.05]).as_matrix()
+    pose[:3, 3] = [3.0, -2.0, 620.0]
+    return pose
+
+
 def test_fit_recovers_a_moved_pose_from_a_noise_free_roi():
-    truth = _pose()
+    truth = _lateral_pose()
     piece = PieceModel(R_NAIL, HALF, R_HOLE, 0.5, 1.0)
     centre = K @ truth[:3, 3]
     centre = centre[:2] / centre[2]
@@ -85,7 +94,7 @@ def test_fit_recovers_a_moved_pose_from_a_noise_free_roi():
     image = np.full((1024, 1024), 3000.0)
     scale = K[0, 0] / truth[2, 3]
     roi = Roi(image, K, centre, along, 9.0 * scale, 7.5 * scale)
-    t, _ = roi.transmission(truth, piece, np.array([-0.03, 11.0]))  # the twin's tunnel
+    t, _ = roi.transmission(truth, piece, np.array([-0.03, 6.0]))  # a canal 0.5 mm out
     counts = np.full(roi.shape, 3000.0)
     counts[roi.mask] = 3000.0 * t
     box = roi.box
