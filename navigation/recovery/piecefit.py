@@ -373,23 +373,26 @@ def fit_piece(
     limits = extra_bounds(piece)
     bounds = [limits[name] for name in extra_names()]
 
+    extra_cols = slice(6, 6 + state.extras.size)
+
     def evaluate(state: _State, jacobian: bool):
+        """The pixels' residuals and Jacobian, the normal equations (priors added) and the
+        cost."""
         r, jac, cost = _evaluate(roi, state, piece, jacobian)
         prior, prior_jac = prior_terms(state.extras, piece)
         cost += float(prior @ prior)
-        if jacobian and prior.size:
-            rows = np.zeros((prior.size, jac.shape[1]))
-            rows[:, 6 : 6 + state.extras.size] = prior_jac
-            r, jac = np.r_[r, prior], np.vstack([jac, rows])
-        return r, jac, cost
+        if not jacobian:
+            return r, None, None, cost
+        a, g = jac.T @ jac, jac.T @ r  # the Gauss-Newton normal equations
+        a[extra_cols, extra_cols] += prior_jac.T @ prior_jac
+        g[extra_cols] += prior_jac.T @ prior
+        return r, jac, (a, g), cost
 
-    r, jac, cost = evaluate(state, True)
+    r, _, (a, g), cost = evaluate(state, True)
     enough = stop_decrease
     lam, growth = 1e-3, 2.0
     iterations = 1
     while iterations < max_iterations:
-        a = jac.T @ jac
-        g = jac.T @ r
         diag = np.diag(np.maximum(np.diag(a), 1e-12))
         decrease = 0.0
         while iterations < max_iterations and lam < 1e12:
@@ -402,7 +405,7 @@ def fit_piece(
             if predicted < 0.5 * enough:
                 break  # converged: no step can gain enough
             trial = state.stepped(step, bounds)
-            _, _, new_cost = evaluate(trial, False)
+            new_cost = evaluate(trial, False)[3]
             iterations += 1
             if new_cost < cost:
                 decrease = cost - new_cost
@@ -416,10 +419,9 @@ def fit_piece(
             growth *= 2.0
         if decrease < enough:
             break
-        r, jac, cost = evaluate(state, True)
-    r = r[: roi.n_px]  # the pixels' residuals (the priors' rows follow)
+        r, _, (a, g), cost = evaluate(state, True)
     chi = float(np.sqrt(np.mean(r**2)))  # Pearson (or sqrt-domain) residual RMS: 1 if it fits
-    normal = jac[:, :6].T @ jac[:, :6]
+    normal = a[:6, :6].copy()
     return PieceFit(
         state.pose, cost, chi, int(r.size), state.beta, iterations, normal, state.extras
     )

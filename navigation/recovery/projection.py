@@ -117,8 +117,9 @@ def _add(jac, row, sign, kind, size, t, o, d, sized=False):
 
 
 @numba.njit(cache=True, inline="always")
-def _ray(o, d, rot, sizes, want_jacobian, out, jac):
-    """One ray (local source ``o``, direction ``d``): ``out`` (4,) lengths, ``jac`` (4, 7)."""
+def _ray(o, d, rot, sizes, want_jacobian, out, jac, rotate=True):
+    """One ray (local source ``o``, direction ``d``): ``out`` (4,) lengths, ``jac`` (4, 7) (in
+    ``xray`` axes, or in the piece's own when not ``rotate``)."""
     nail_r, half, hole_r, canal_r, tunnel_h = sizes[0], sizes[1], sizes[2], sizes[3], sizes[4]
     for row in range(4):
         out[row] = 0.0
@@ -169,12 +170,18 @@ def _ray(o, d, rot, sizes, want_jacobian, out, jac):
                         _add(jac, row, -sign, 1, hole_r, hn, o, d)
                     else:
                         _add(jac, row, -sign, near_kind, size_near, nn, o, d)
-    if want_jacobian:  # local [n, q x n] / (n . d) -> xray axes: each 3-block rotated by R
+    if want_jacobian and rotate:  # local [n, q x n] / (n . d) -> xray axes: 3-blocks by R
         for row in range(4):
-            for block in (0, 3):
-                a, b, c = jac[row, block], jac[row, block + 1], jac[row, block + 2]
-                for k in range(3):
-                    jac[row, block + k] = rot[k, 0] * a + rot[k, 1] * b + rot[k, 2] * c
+            _rotate_blocks(jac[row], rot)
+
+
+@numba.njit(cache=True, inline="always")
+def _rotate_blocks(v, rot):
+    """``v[0:3]`` and ``v[3:6]`` from the piece's axes to ``xray``'s, in place."""
+    for block in (0, 3):
+        a, b, c = v[block], v[block + 1], v[block + 2]
+        for k in range(3):
+            v[block + k] = rot[k, 0] * a + rot[k, 1] * b + rot[k, 2] * c
 
 
 @numba.njit(cache=True, inline="always")
@@ -213,16 +220,20 @@ def _transmission(dirs, rot, pos, sizes, coeffs, extras, want_jacobian, t_out, d
     d = np.empty(3)
     out = np.empty(4)
     jac = np.empty((4, 7))
+    pose = np.empty(6)
     for i in range(dirs.shape[0]):
         _local(dirs, i, rot, d)
-        _ray(o, d, rot, sizes, want_jacobian, out, jac)
+        _ray(o, d, rot, sizes, want_jacobian, out, jac, False)
         t = math.exp(-(w0 * out[MATERIAL] + w1 * out[HOLE] + w2 * out[CANAL] + w3 * out[TUNNEL]))
         t_out[i] = t
         if not want_jacobian:
             continue
-        for k in range(6):
+        for k in range(6):  # the weighted sum in the piece's axes, rotated once
             g = w0 * jac[MATERIAL, k] + w1 * jac[HOLE, k] + w2 * jac[CANAL, k]
-            d_out[i, k] = -t * (g + w3 * jac[TUNNEL, k])
+            pose[k] = -t * (g + w3 * jac[TUNNEL, k])
+        _rotate_blocks(pose, rot)
+        for k in range(6):
+            d_out[i, k] = pose[k]
         for j in range(extras.shape[0]):
             code = extras[j]
             if code == 0:
