@@ -66,8 +66,9 @@ def extra_bounds(piece: PieceModel) -> dict[str, tuple[float, float]]:
 
 def extra_priors(piece: PieceModel) -> dict[str, tuple[float, float]]:
     """Gaussian priors (mean, sd) on the extras the image may leave free: the canal's radius
-    0.5 +- 0.5 mm beyond the nail's (the canal is reamed 0.5-1.5 mm over the nail's diameter,
-    docs/models.md §2), free where the canal's contrast is nil (in cancellous bone)."""
+    0.5 +- 0.5 mm beyond the nail's (the canal is reamed about 1 mm over the nail's diameter,
+    12-12.5 mm for the 11 mm nail, docs/models.md §3; the prior is wider), free where the
+    canal's contrast is nil (in cancellous bone)."""
     return {"r_c": (piece.nail_radius_mm + 0.5, 0.5)}
 
 

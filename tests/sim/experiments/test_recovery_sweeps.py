@@ -19,9 +19,11 @@ def test_model_sweep_of_200_shots_has_no_false_positive():
     summary = run_recovery_sweep(200, seed=100, method="model")
     print("\n" + json.dumps(summary, indent=1))
     assert summary["false_positives"] == 0
-    assert summary["refused"] <= 60
-    assert summary["angle_mean_deg"] < 0.3
-    assert summary["position_mean_mm"] < 0.2
+    assert summary["refused"] <= 20  # a refusal costs a second shot: at most one in ten
+    # issue 5's goals for one shot
+    assert summary["angle_mean_deg"] <= 0.2
+    assert summary["angle_p95_deg"] <= 0.5
+    assert summary["position_mean_mm"] <= 0.1
 
 
 @pytest.mark.slow
