@@ -97,6 +97,11 @@ class TrackerSection:
         doc="what tracks in a run: the pose-noise profile, or the rendered stereo rig",
     )
 
+    @property
+    def profile(self) -> str:
+        """The tracker that measures: the pose-noise profile, or ``stereo:<camera>``."""
+        return f"stereo:{self.camera}" if self.source == "stereo" else self.pose_noise_model
+
 
 @dataclass(frozen=True, kw_only=True)
 class RobotSection:

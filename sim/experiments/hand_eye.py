@@ -258,9 +258,10 @@ def run_hand_eye(
         hand_eye_seed=seed,
         hand_eye_n_poses=protocol.n_poses,
         hand_eye_tracker_frames=protocol.tracker_frames,
-        hand_eye_tracker_profile=scenario.tracker.pose_noise_model,
-        hand_eye_tracker_position_rms_mm=he.scene.parts.pose_tracker.position_rms_mm,
+        hand_eye_tracker_profile=scenario.tracker.profile,
     )
+    if scenario.tracker.source != "stereo":  # the rig's error is the rendered one, not a figure
+        scores["hand_eye_tracker_position_rms_mm"] = he.scene.parts.pose_tracker.position_rms_mm
     return result, scores
 
 

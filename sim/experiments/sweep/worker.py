@@ -25,10 +25,7 @@ from sim.experiments.sweep.trials import TrialSpec
 
 def tracker_profile(scenario: Scenario) -> str:
     """The tracker a trial ran with: the pose-noise profile, or ``stereo:<camera>``."""
-    tracker = scenario.tracker
-    if tracker.source == "stereo":
-        return f"stereo:{tracker.camera}"
-    return tracker.pose_noise_model
+    return scenario.tracker.profile
 
 
 def run_spec(spec: TrialSpec) -> dict[str, Any]:
