@@ -56,6 +56,64 @@ def test_one_shot_is_either_refused_or_close(cases, nail):
         assert score.summary()["angle_mean_deg"] < 1.0
 
 
+def _truth_frame(axis, toward_proximal):
+    """A hole frame on the true axis (z) with x across it toward the nail's proximal side."""
+    z = axis.direction / np.linalg.norm(axis.direction)
+    x = toward_proximal - z * (toward_proximal @ z)
+    frame = np.eye(4)
+    frame[:3, :3] = np.column_stack([x / np.linalg.norm(x), np.cross(z, x / np.linalg.norm(x)), z])
+    frame[:3, 3] = axis.point_mm
+    return frame
+
+
+def test_a_given_start_is_fitted_to_the_likelihood_s_optimum(cases, nail):
+    """``initial`` (e.g. the previous shot's answer through the tracker): the truth moved by
+    1 mm and 1 deg, fitted on the full shot alone, lands where the search from the detectors
+    does (the shot's own optimum, 0.06 and 0.63 deg off the truth for this case)."""
+    from scipy.spatial.transform import Rotation
+
+    from navigation.geometry import angle_between
+
+    case = cases[1]
+    truth = case.truth_xray
+    proximal = truth["distal_2"].point_mm - truth["distal_1"].point_mm
+    initial = {}
+    for name, axis in truth.items():
+        frame = _truth_frame(axis, proximal)
+        turn = Rotation.from_rotvec(np.radians([1.0, 0.0, 0.0])).as_matrix()
+        frame[:3, :3] = turn @ frame[:3, :3]
+        frame[:3, 3] += [1.0, 0.0, 0.0]
+        initial[name] = frame
+    given = recover_model(case.image, case.K, nail, initial=initial)
+    searched = recover_model(case.image, case.K, nail)
+    assert given.ok and searched.ok, (given.reason, searched.reason)
+    for a, b in zip(given.holes, searched.holes, strict=True):
+        assert np.degrees(angle_between(a.axis_xray, b.axis_xray)) < 0.05
+        assert np.linalg.norm(a.axis_xray.point_mm - b.axis_xray.point_mm) < 0.1
+    # the start is used, not searched around: each hole started at its tilt's mirror (about its
+    # own ray) stays there, and the mirrors of two holes seen from different rays disagree
+    mirrored = {}
+    for name, axis in truth.items():
+        ray = axis.point_mm / np.linalg.norm(axis.point_mm)
+        z = axis.direction / np.linalg.norm(axis.direction)
+        mirrored[name] = _truth_frame(type(axis)(axis.point_mm, 2 * (z @ ray) * ray - z), proximal)
+    result = recover_model(case.image, case.K, nail, initial=mirrored)
+    assert not result.ok and "axes disagree" in result.reason
+
+
+def test_the_answer_does_not_depend_on_the_fit_threads(cases, nail, monkeypatch):
+    import navigation.recovery.model as model
+
+    threaded = recover_model(cases[2].image, cases[2].K, nail)
+    monkeypatch.setattr(model, "FIT_THREADS", 1)
+    serial = recover_model(cases[2].image, cases[2].K, nail)
+    assert threaded.ok == serial.ok and threaded.reason == serial.reason
+    for a, b in zip(threaded.holes, serial.holes, strict=True):
+        # the same fits; only BLAS's rounding may differ with its thread count
+        np.testing.assert_allclose(a.axis_xray.direction, b.axis_xray.direction, atol=1e-9)
+        np.testing.assert_allclose(a.axis_xray.point_mm, b.axis_xray.point_mm, atol=1e-6)
+
+
 def test_blank_shot_is_refused(cases, nail):
     blank = np.full_like(cases[0].image, 30000)
     result = recover_model(blank, cases[0].K, nail)

@@ -53,9 +53,11 @@ rank_by = "angular_error_deg"
 
 
 def test_the_shipped_configs_parse():
-    for name in ("smoke", "accuracy", "error_budget"):
-        config = load_sweep_config(CONFIGS / f"{name}.toml")
-        assert config.name == name
+    paths = sorted(CONFIGS.glob("*.toml"))
+    assert len(paths) >= 8
+    for path in paths:
+        config = load_sweep_config(path)
+        assert config.name == path.stem
     assert load_sweep_config(CONFIGS / "error_budget.toml").error_budget.enabled
     assert load_sweep_config(CONFIGS / "smoke.toml").trials == 20
 
