@@ -26,6 +26,7 @@ import cv2
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from navigation.recovery.poisson import poisson_terms
 from navigation.recovery.projection import piece_transmission
 from navigation.recovery.result import RecoveryRefused
 
@@ -292,11 +293,11 @@ def _evaluate(roi: Roi, state: _State, piece: PieceModel, jacobian: bool):
     ``sqrt(m) - sqrt(x)`` over the noise of sqrt(grey).
     """
     t, dt = roi.transmission(state.pose, piece, state.extras, jacobian=jacobian)
-    t = np.maximum(t, 1e-12)
-    bg = np.exp(np.clip(roi.basis @ state.beta + roi.offset, -50.0, 50.0))
-    m = bg * t
-    n = 6 + state.extras.size
     if NOISE_MODEL == "sqrt":
+        t = np.maximum(t, 1e-12)
+        bg = np.exp(np.clip(roi.basis @ state.beta + roi.offset, -50.0, 50.0))
+        m = bg * t
+        n = 6 + state.extras.size
         root = np.sqrt(m)
         r = (root - roi.observed) / roi.noise
         cost = float(r @ r)
@@ -307,16 +308,8 @@ def _evaluate(roi: Roi, state: _State, piece: PieceModel, jacobian: bool):
         jac[:, :n] = (scale / t)[:, None] * dt
         jac[:, n:] = scale[:, None] * roi.basis
         return r, jac, cost
-    x = roi.counts
-    cost = 2.0 * (roi._x_log_x - float(x @ np.log(m)) + float(m.sum() - x.sum())) / roi.gain
-    w = 1.0 / np.sqrt(roi.gain * m)
-    r = (m - x) * w
-    if not jacobian:
-        return r, None, cost
-    jac = np.empty((m.size, n + state.beta.size))
-    jac[:, :n] = (w * bg)[:, None] * dt
-    jac[:, n:] = (w * m)[:, None] * roi.basis
-    return r, jac, cost
+    log_bg = roi.basis @ state.beta + roi.offset
+    return poisson_terms(t, dt, roi.basis, log_bg, roi.counts, roi.gain, roi._x_log_x)
 
 
 @dataclass(frozen=True)
