@@ -392,59 +392,92 @@ def _grouped(flat: list, keys: list[int], n: int) -> list[list]:
     return groups
 
 
-def _candidates(views, nail, mu, sigma, sigma_coarse, initial):
-    """Per hole, the fits on the shot: a given start fitted there alone; otherwise both mirror
-    starts and (a second pass) the other holes' best orientation on the binned shot, whose
-    distinct answers are refined on the shot."""
-    radii = [h.diameter_mm / 2 for h in nail.holes]
-    n = len(views)
+@dataclass(frozen=True)
+class _Fitter:
+    """The holes' fits of one shot: on the shot itself or on its binned copy."""
 
-    def fit(i, start):
-        if initial:
-            return lambda: fit_hole(views[i].roi, start, nail, radii[i], mu, sigma)
+    views: list[_HoleView]
+    nail: NailDesign
+    mu: float
+    sigma: float
+    sigma_coarse: float
+
+    def radius(self, i: int) -> float:
+        return self.nail.holes[i].diameter_mm / 2
+
+    def full(self, i: int, start: np.ndarray):
         return lambda: fit_hole(
-            views[i].coarse,
+            self.views[i].roi, start, self.nail, self.radius(i), self.mu, self.sigma
+        )
+
+    def coarse(self, i: int, start: np.ndarray):
+        return lambda: fit_hole(
+            self.views[i].coarse,
             start,
-            nail,
-            radii[i],
-            mu,
-            sigma_coarse,
+            self.nail,
+            self.radius(i),
+            self.mu,
+            self.sigma_coarse,
             stop_decrease=COARSE_STOP_DECREASE,
         )
 
-    keys = [i for i, v in enumerate(views) for _ in v.starts]
-    starts = [s for v in views for s in v.starts]
-    if not initial:  # one depth per hole (its mirror starts share the centre)
-        depths = [
-            _best_depth(v, v.starts[0], nail, r, mu, sigma_coarse)
-            for v, r in zip(views, radii, strict=True)
-        ]
-        starts = [_at_depth(s, depths[i]) for i, s in zip(keys, starts, strict=True)]
-    first = _grouped(_in_parallel([fit(i, s) for i, s in zip(keys, starts, strict=True)]), keys, n)
-    if initial:
-        return first
-    # the holes of one nail are parallel to within the bend and torsion, well under a degree: a
-    # hole with no answer that close to another hole's best also starts from that orientation
+    def refine(self, i: int, coarse: PieceFit):
+        return lambda: _refined(
+            self.views[i], coarse, self.nail, self.radius(i), self.mu, self.sigma
+        )
+
+    def depth(self, i: int) -> float:
+        view = self.views[i]
+        return _best_depth(
+            view, view.starts[0], self.nail, self.radius(i), self.mu, self.sigma_coarse
+        )
+
+
+def _cross_starts(first: list[list[PieceFit]]) -> list[tuple[int, np.ndarray]]:
+    """(hole, start) for each hole with no answer within ``MAX_HOLE_AXIS_SPREAD_DEG`` of another
+    hole's best: that best's orientation at the hole's own best centre (the holes of one nail
+    are parallel to within the bend and torsion, well under a degree)."""
     bests = [min(fits, key=lambda f: f.cost) for fits in first]
-    cross_keys, cross = [], []
-    for i in range(n):
+    starts = []
+    for i, own in enumerate(first):
         for j, other in enumerate(bests):
             z = other.xray_from_hole[:3, 2]
             if j == i or any(
-                _angle_deg(z, f.xray_from_hole[:3, 2]) <= MAX_HOLE_AXIS_SPREAD_DEG for f in first[i]
+                _angle_deg(z, f.xray_from_hole[:3, 2]) <= MAX_HOLE_AXIS_SPREAD_DEG for f in own
             ):
                 continue
             start = other.xray_from_hole.copy()
             start[:3, 3] = bests[i].xray_from_hole[:3, 3]
-            cross_keys.append(i)
-            cross.append(fit(i, start))
-    second = _grouped(_in_parallel(cross), cross_keys, n)
-    coarse = [a + b for a, b in zip(first, second, strict=True)]
-    distinct = [(i, c) for i in range(n) for c in _distinct(coarse[i])]
-    refined = _in_parallel(
-        [lambda i=i, c=c: _refined(views[i], c, nail, radii[i], mu, sigma) for i, c in distinct]
+            starts.append((i, start))
+    return starts
+
+
+def _run(jobs: list[tuple[int, object]], n: int) -> list[list]:
+    """The (hole, fit job) pairs run (:func:`_in_parallel`), their results grouped per hole."""
+    results = _in_parallel([job for _, job in jobs])
+    return _grouped(results, [i for i, _ in jobs], n)
+
+
+def _candidates(views, nail, mu, sigma, sigma_coarse, initial):
+    """Per hole, the fits on the shot: a given start fitted there alone; otherwise both mirror
+    starts (at the scanned depth) and the cross starts on the binned shot, whose distinct
+    answers are refined on the shot."""
+    fitter = _Fitter(views, nail, mu, sigma, sigma_coarse)
+    n = len(views)
+    if initial:
+        return _run([(i, fitter.full(i, s)) for i, v in enumerate(views) for s in v.starts], n)
+    depths = [fitter.depth(i) for i in range(n)]  # one per hole: its mirror starts share it
+    first = _run(
+        [
+            (i, fitter.coarse(i, _at_depth(s, depths[i])))
+            for i, v in enumerate(views)
+            for s in v.starts
+        ],
+        n,
     )
-    return _grouped(refined, [i for i, _ in distinct], n)
+    second = _run([(i, fitter.coarse(i, s)) for i, s in _cross_starts(first)], n)
+    coarse = [a + b for a, b in zip(first, second, strict=True)]
+    return _run([(i, fitter.refine(i, c)) for i in range(n) for c in _distinct(coarse[i])], n)
 
 
 def _fit_all(values, K, nail, band, ellipses, initial, sigma):
