@@ -51,6 +51,7 @@ import contextlib
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 import numpy.typing as npt
 from threadpoolctl import threadpool_limits
@@ -143,7 +144,11 @@ def binned(values: np.ndarray, K: np.ndarray, sigma: float, b: int = COARSE_BIN)
     intrinsics (px of the binned grid) and the blur there: the detector's ``sigma`` (px) and the
     binning's own spread ((b^2 - 1) / 12 px^2), in binned px."""
     h, w = values.shape[0] // b * b, values.shape[1] // b * b
-    coarse = values[:h, :w].astype(np.float64).reshape(h // b, b, w // b, b).sum(axis=(1, 3))
+    # OpenCV's area resampling is the block mean (exact for an integer factor), times b^2
+    block_mean = cv2.resize(
+        values[:h, :w].astype(np.float32), (w // b, h // b), interpolation=cv2.INTER_AREA
+    )
+    coarse = block_mean.astype(np.float64) * (b * b)
     K_coarse = K.copy()
     K_coarse[:2] /= b
     K_coarse[:2, 2] = (K[:2, 2] - (b - 1) / 2) / b
@@ -466,7 +471,8 @@ def _candidates(views, nail, mu, sigma, sigma_coarse, initial):
     n = len(views)
     if initial:
         return _run([(i, fitter.full(i, s)) for i, v in enumerate(views) for s in v.starts], n)
-    depths = [fitter.depth(i) for i in range(n)]  # one per hole: its mirror starts share it
+    # one depth per hole: its mirror starts share it
+    depths = _in_parallel([lambda i=i: fitter.depth(i) for i in range(n)])
     first = _run(
         [
             (i, fitter.coarse(i, _at_depth(s, depths[i])))
@@ -485,10 +491,14 @@ def _fit_all(values, K, nail, band, ellipses, initial, sigma):
     centres = [np.array(e.centre_px, dtype=np.float64) for e in ellipses]
     along = _along_direction(band, centres)
     coarse, K_coarse, sigma_coarse = binned(values, K, sigma)
-    views = [
-        _hole_view(values, coarse, K, K_coarse, nail, band, hole, ellipse, c_px, along, initial)
-        for hole, ellipse, c_px in zip(nail.holes, ellipses, centres, strict=True)
-    ]
+    views = _in_parallel(
+        [
+            lambda h=hole, e=ellipse, c=c_px: _hole_view(
+                values, coarse, K, K_coarse, nail, band, h, e, c, along, initial
+            )
+            for hole, ellipse, c_px in zip(nail.holes, ellipses, centres, strict=True)
+        ]
+    )
     candidates = _candidates(views, nail, mu, sigma, sigma_coarse, initial)
     chosen, margins = _choose_jointly(candidates)
     estimates, fits, worst = [], [], 0.0
