@@ -121,7 +121,7 @@ def fit_hole(
     background: np.ndarray | None = None,
     stop_decrease: float = STOP_DECREASE_NOISE_VAR,
 ) -> PieceFit:
-    """Least-squares pose (and background) of one hole's nail piece from ``start`` (4, 4);
+    """The fitted pose (and background) of one hole's nail piece from ``start`` (4, 4);
     ``extras`` and ``background`` optionally start those (e.g. from a coarse fit); the fit
     stops when a step gains less than ``stop_decrease`` noise variances."""
     piece = PieceModel(nail.diameter_mm / 2, SEGMENT_HALF_MM, hole_r, mu, sigma)

@@ -350,14 +350,15 @@ def fit_piece(
     extras: np.ndarray | None = None,
     stop_decrease: float = STOP_DECREASE_NOISE_VAR,
 ) -> PieceFit:
-    """Least-squares pose (and background) of the nail piece from ``start`` (4, 4).
+    """The nail piece's pose, background and extras that minimise the cost (the deviance of
+    ``NOISE_MODEL`` plus the extras' priors, :func:`extra_priors`) from ``start`` (4, 4).
 
     ``background`` and ``extras`` start the background coefficients and the extras (default:
     :func:`initial_background`, :func:`initial_extras`).
 
-    Levenberg-Marquardt with Marquardt's diagonal scaling; a trial step is evaluated without
-    its Jacobian, which is computed once the step is accepted.  Stops when an accepted step
-    gains less than ``stop_decrease`` noise variances, when no step gains, or after
+    Levenberg-Marquardt (Fisher scoring) with Marquardt's diagonal scaling; a trial step is
+    evaluated without its Jacobian, which is computed once the step is accepted.  Stops when an
+    accepted step gains less than ``stop_decrease`` noise variances, when no step gains, or after
     ``max_iterations`` evaluations.
     """
     pose = np.asarray(start, dtype=np.float64).copy()
