@@ -48,12 +48,14 @@ def test_model_scores_within_ten_degrees(cases, nail):
     assert summary["position_mean_mm"] < 0.5
 
 
-def test_one_shot_is_either_refused_or_close(cases, nail):
-    """The default run's quick check: no false positive on one case (the sweep is slow)."""
+def test_one_shot_is_recovered_close_to_the_truth(cases, nail):
+    """The default run's quick check on one case (the sweeps are slow): answered, each hole
+    within 0.5 deg and 0.3 mm of the truth (it gives 0.21 / 0.32 deg, 0.06 / 0.10 mm)."""
     score = score_method(lambda case: recover_model(case.image, case.K, nail), cases[:1])
-    assert score.refused == 1 or score.false_positives() == 0
-    if score.refused == 0:
-        assert score.summary()["angle_mean_deg"] < 1.0
+    assert score.refused == 0, score.reasons
+    assert len(score.angle_deg) == 2
+    assert score.angle_deg.max() < 0.5
+    assert score.position_mm.max() < 0.3
 
 
 def _truth_frame(axis, toward_proximal):
