@@ -60,6 +60,7 @@ from models.materials import load_attenuation_table
 from models.nail import NailDesign
 from navigation.calibration.distortion import Distortion
 from navigation.geometry import Axis
+from navigation.recovery import poisson, projection
 from navigation.recovery.frontoparallel import _undistort, detect_holes, hole_tilt_deg
 from navigation.recovery.piecefit import (
     STOP_DECREASE_NOISE_VAR,
@@ -71,7 +72,7 @@ from navigation.recovery.piecefit import (
 )
 from navigation.recovery.result import HoleEstimate, Recovery, RecoveryRefused, check_shot
 
-__all__ = ["METHOD", "fit_hole", "recover_model"]
+__all__ = ["METHOD", "fit_hole", "nail_consistency", "recover_model", "warm_up"]
 
 METHOD = "model"
 ROI_ALONG_MM = 9.0  # ROI half-length along the nail (the tip is 15 mm from the first hole)
@@ -100,6 +101,13 @@ MAX_SPACING_ERROR_MM = 1.5
 # nails refused for their bend alone).  Set after the 200-shot sweep's one false positive (a
 # distal_2 axis 1.07 deg off, the holes 1.17 deg apart); validated on a fresh seed.
 MAX_HOLE_AXIS_SPREAD_DEG = 1.1
+
+
+def warm_up() -> None:
+    """Load the method's compiled kernels (the ray lengths, the Poisson terms) now: a first call
+    holds Python's lock while it loads, e.g. while a robot's heartbeat thread must run."""
+    projection.warm_up()
+    poisson.warm_up()
 
 
 def _mu_effective(nail: NailDesign) -> float:
@@ -206,38 +214,11 @@ def recover_model(
     except RecoveryRefused as refusal:
         return Recovery.refused(METHOD, str(refusal))
     estimates, worst, fits, _ = holes
-    xs = [f.xray_from_hole[:3, 0] for f in fits]
-    spread = max(_angle_deg(a, b) for a in xs for b in xs)
-    zs = [e.axis_xray.direction for e in estimates]
-    hole_spread = max(_angle_deg(a, b) for a in zs for b in zs)
-    quality = {"max_chi": worst, "nail_axis_spread_deg": spread, "band_width_px": band.width_px}
-    spacing = _spacing_error_mm(nail, estimates)
-    quality["hole_spacing_error_mm"] = spacing
-    quality["hole_axis_spread_deg"] = hole_spread
-    if hole_spread > MAX_HOLE_AXIS_SPREAD_DEG:
-        return Recovery.refused(
-            METHOD,
-            f"the holes' axes disagree by {hole_spread:.1f} deg > {MAX_HOLE_AXIS_SPREAD_DEG} "
-            "(more than the nail can bend between them)",
-            **quality,
-        )
-    if spacing > MAX_SPACING_ERROR_MM:
-        return Recovery.refused(
-            METHOD,
-            f"the fitted holes are {spacing:.1f} mm off the design's spacing: not this nail "
-            "(a nail of other size looks like this one at another depth)",
-            **quality,
-        )
-    if worst > MAX_CHI:
-        return Recovery.refused(
-            METHOD, f"the nail model does not fit: chi {worst:.2f} > {MAX_CHI}", **quality
-        )
-    if spread > MAX_NAIL_AXIS_SPREAD_DEG:
-        return Recovery.refused(
-            METHOD,
-            f"the holes' nail axes disagree by {spread:.1f} deg > {MAX_NAIL_AXIS_SPREAD_DEG}",
-            **quality,
-        )
+    nail_axes = [f.xray_from_hole[:3, 0] for f in fits]
+    quality, reason = nail_consistency(nail, estimates, nail_axes, worst)
+    quality["band_width_px"] = band.width_px
+    if reason is not None:
+        return Recovery.refused(METHOD, reason, **quality)
     for est in estimates:
         if est.quality["sign_margin"] < MIN_SIGN_MARGIN:
             return Recovery.refused(
@@ -254,6 +235,46 @@ def recover_model(
                 **quality,
             )
     return Recovery(METHOD, "ok", tuple(estimates), quality=quality)
+
+
+def nail_consistency(
+    nail: NailDesign, estimates: list[HoleEstimate], nail_axes: list[np.ndarray], worst_chi: float
+) -> tuple[dict[str, float], str | None]:
+    """The checks that the fitted holes are one nail of this design: their quality figures and
+    the first failed check's reason (None: all pass).
+
+    ``nail_axes`` are the fits' nail directions (unit, ``xray``), ``worst_chi`` the largest
+    Pearson residual RMS.  In order: the holes' axes within ``MAX_HOLE_AXIS_SPREAD_DEG``, their
+    spacing within ``MAX_SPACING_ERROR_MM`` of the design's, chi within ``MAX_CHI``, the nail
+    axes within ``MAX_NAIL_AXIS_SPREAD_DEG``.
+    """
+    zs = [e.axis_xray.direction for e in estimates]
+    hole_spread = max(_angle_deg(a, b) for a in zs for b in zs)
+    spread = max(_angle_deg(a, b) for a in nail_axes for b in nail_axes)
+    spacing = _spacing_error_mm(nail, estimates)
+    quality = {
+        "max_chi": worst_chi,
+        "nail_axis_spread_deg": spread,
+        "hole_spacing_error_mm": spacing,
+        "hole_axis_spread_deg": hole_spread,
+    }
+    if hole_spread > MAX_HOLE_AXIS_SPREAD_DEG:
+        reason = (
+            f"the holes' axes disagree by {hole_spread:.1f} deg > {MAX_HOLE_AXIS_SPREAD_DEG} "
+            "(more than the nail can bend between them)"
+        )
+    elif spacing > MAX_SPACING_ERROR_MM:
+        reason = (
+            f"the fitted holes are {spacing:.1f} mm off the design's spacing: not this nail "
+            "(a nail of other size looks like this one at another depth)"
+        )
+    elif worst_chi > MAX_CHI:
+        reason = f"the nail model does not fit: chi {worst_chi:.2f} > {MAX_CHI}"
+    elif spread > MAX_NAIL_AXIS_SPREAD_DEG:
+        reason = f"the holes' nail axes disagree by {spread:.1f} deg > {MAX_NAIL_AXIS_SPREAD_DEG}"
+    else:
+        reason = None
+    return quality, reason
 
 
 def _spacing_error_mm(nail: NailDesign, estimates: list[HoleEstimate]) -> float:

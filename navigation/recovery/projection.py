@@ -371,6 +371,3 @@ def warm_up() -> None:
     out, jac = np.empty((1, 4)), np.empty((1, 4, 7))
     _lengths(dirs, np.eye(3), np.array([0.0, 0.0, 500.0]), np.ones(5), True, out, jac)
     piece_transmission(dirs, np.eye(4), (1.0, 1.0, 0.5, 2.0, 2.0), (0.1, 0, 0, 0), ("k_t",), True)
-    from navigation.recovery.poisson import warm_up as warm_poisson
-
-    warm_poisson()  # the fit's other kernel

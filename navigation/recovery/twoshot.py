@@ -27,15 +27,11 @@ from navigation.geometry import Axis, invert
 from navigation.recovery.frontoparallel import _undistort, detect_holes
 from navigation.recovery.model import (
     BLUR_SIGMA_PX,
-    MAX_CHI,
-    MAX_HOLE_AXIS_SPREAD_DEG,
-    MAX_NAIL_AXIS_SPREAD_DEG,
-    MAX_SPACING_ERROR_MM,
     SEGMENT_HALF_MM,
     _angle_deg,
     _fit_all,
     _mu_effective,
-    _spacing_error_mm,
+    nail_consistency,
 )
 from navigation.recovery.multiview import View, fit_piece_views
 from navigation.recovery.piecefit import PieceModel
@@ -123,31 +119,8 @@ def recover_model_two_shots(
                 },
             )
         )
-    spread = max(_angle_deg(a, b) for a in nail_axes for b in nail_axes)
-    zs = [e.axis_xray.direction for e in estimates]
-    hole_spread = max(_angle_deg(a, b) for a in zs for b in zs)
-    spacing = _spacing_error_mm(nail, estimates)
-    quality = {
-        "max_chi": worst,
-        "nail_axis_spread_deg": spread,
-        "hole_spacing_error_mm": spacing,
-        "hole_axis_spread_deg": hole_spread,
-        "shots": 2.0,
-    }
-    if hole_spread > MAX_HOLE_AXIS_SPREAD_DEG:
-        return Recovery.refused(
-            METHOD, f"the holes' axes disagree by {hole_spread:.1f} deg", **quality
-        )
-    if worst > MAX_CHI:
-        return Recovery.refused(
-            METHOD, f"the nail model does not fit: chi {worst:.2f} > {MAX_CHI}", **quality
-        )
-    if spread > MAX_NAIL_AXIS_SPREAD_DEG:
-        return Recovery.refused(
-            METHOD, f"the holes' nail axes disagree by {spread:.1f} deg", **quality
-        )
-    if spacing > MAX_SPACING_ERROR_MM:
-        return Recovery.refused(
-            METHOD, f"the fitted holes are {spacing:.1f} mm off the design's spacing", **quality
-        )
+    quality, reason = nail_consistency(nail, estimates, nail_axes, worst)
+    quality["shots"] = 2.0
+    if reason is not None:
+        return Recovery.refused(METHOD, reason, **quality)
     return Recovery(METHOD, "ok", tuple(estimates), quality=quality)

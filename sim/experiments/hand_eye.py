@@ -159,14 +159,7 @@ def measure(
             leds = tracker.measure_leds_mm(data, owner, protocol.tracker_frames)
             fit = fit_marker_pose(marker.points_mm, leds, timestamp_s=float(i))
             poses[owner].append(fit.tracker_from_marker)
-    return (
-        Measurements(
-            joints=np.array(joints),
-            tracker_from_robot_marker=np.array(poses["robot"]),
-            tracker_from_ee_marker=np.array(poses[EE_MARKER_OWNER]),
-        ),
-        data,
-    )
+    return _measurements(joints, poses), data
 
 
 def _measure_stereo(
@@ -193,13 +186,15 @@ def _measure_stereo(
             for owner in markers:
                 poses[owner].append(mean_pose(seen[owner]))
     tracker.camera.close()
-    return (
-        Measurements(
-            joints=np.array(kept),
-            tracker_from_robot_marker=np.array(poses["robot"]),
-            tracker_from_ee_marker=np.array(poses[EE_MARKER_OWNER]),
-        ),
-        data,
+    return _measurements(kept, poses), data
+
+
+def _measurements(joints, poses: dict[str, list[np.ndarray]]) -> Measurements:
+    """The joints (N, 4) and, per joint set, both markers' ``tracker_from_marker`` (N, 4, 4)."""
+    return Measurements(
+        joints=np.array(joints),
+        tracker_from_robot_marker=np.array(poses["robot"]),
+        tracker_from_ee_marker=np.array(poses[EE_MARKER_OWNER]),
     )
 
 

@@ -130,8 +130,9 @@ class MethodScore:
         }
 
 
-def score_method(recover, cases: list[RecoveryCase]) -> MethodScore:
-    """Run ``recover(case) -> Recovery`` on every case and score its axes against the truth."""
+def score_method(recover, cases: list) -> MethodScore:
+    """Run ``recover(case) -> Recovery`` on every case and score its axes against the case's
+    ``truth_xray`` (a :class:`RecoveryCase` or a :class:`TwoShotCase`)."""
     angles, positions, reasons, refused = [], [], [], 0
     for case in cases:
         result = recover(case)
@@ -381,6 +382,11 @@ class TwoShotCase:
     image2: np.ndarray
     xray2_from_xray1: np.ndarray
 
+    @property
+    def truth_xray(self) -> dict[str, Axis]:
+        """The holes' true axes in the first shot's ``xray`` frame, mm."""
+        return self.first.truth_xray
+
 
 def make_two_shot_cases(
     n: int,
@@ -446,18 +452,13 @@ def run_two_shot_sweep(
     for k, start in enumerate(range(0, n, batch)):
         pairs = make_two_shot_cases(min(batch, n - start), seed + k, 10.0, second_angular_deg)
         t0 = time.perf_counter()
-        for pair in pairs:
-            result = recover(pair)
-            if not result.ok:
-                refused += 1
-                reasons.append(result.reason or "")
-                continue
-            for hole in result.holes:
-                a, d = axis_errors(hole.axis_xray, pair.first.truth_xray[hole.name])
-                angles.append(a)
-                positions.append(d)
+        score = score_method(recover, pairs)
         seconds += time.perf_counter() - t0
-    total = MethodScore(np.array(angles), np.array(positions), refused, n, ())
+        angles.append(score.angle_deg)
+        positions.append(score.position_mm)
+        reasons.extend(score.reasons)
+        refused += score.refused
+    total = MethodScore(np.concatenate(angles), np.concatenate(positions), refused, n, ())
     summary = total.summary() | {"shots": 2, "second_angular_deg": second_angular_deg}
     summary |= {"seconds_per_pair": seconds / n, "refusal_reasons": sorted(set(reasons))}
     return summary

@@ -98,7 +98,7 @@ def led_centre_bias(poses: int = 10, renders: int = 8, seed: int = 0) -> dict:
     per-LED mean (the bias) and of the per-LED spread (the noise)."""
     scene = build_scene(load_scenario(seed=seed))
     rng = np.random.default_rng(seed)
-    data = tracking._clear_view(scene)
+    data = tracking.clear_view(scene)
     world_from_tracker_mm = world_from_tracker(scene.scenario.tracker)
     marker = scene.parts.markers["plate"]
     K = StereoRig.from_camera(scene.parts.stereo_camera).K_left
@@ -106,12 +106,12 @@ def led_centre_bias(poses: int = 10, renders: int = 8, seed: int = 0) -> dict:
     bias, noise = [], []
     with IrStereoRenderer(scene) as ir:
         for tracker_from_marker in grid[:: max(1, len(grid) // poses)][:poses]:
-            tracking._place_marker(scene, data, world_from_tracker_mm @ tracker_from_marker)
+            tracking.place_marker(scene, data, world_from_tracker_mm @ tracker_from_marker)
             truth = invert(world_from_tracker_mm) @ world_from_body(
                 scene.model, data, names.marker_body("plate")
             )
             errors = [
-                tracking._centroid_errors(ir.render(data, rng).left, truth, marker, K)
+                tracking.centroid_errors(ir.render(data, rng).left, truth, marker, K)
                 for _ in range(renders)
             ]
             if any(len(e) != 2 * len(marker.points_mm) for e in errors):

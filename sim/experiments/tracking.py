@@ -48,7 +48,7 @@ def grid_poses(rng: np.random.Generator, tilt_deg: float = 30.0) -> list[np.ndar
     return poses
 
 
-def _clear_view(scene: Scene) -> mujoco.MjData:
+def clear_view(scene: Scene) -> mujoco.MjData:
     """Leg out of the beam and the C-arm slid away, so that the grid measures the tracker alone."""
     data = calibration_data(scene)
     data.qpos[scene.model.joint(names.CARM_SLIDE).qposadr[0]] = scene.model.joint(
@@ -58,7 +58,9 @@ def _clear_view(scene: Scene) -> mujoco.MjData:
     return data
 
 
-def _place_marker(scene: Scene, data: mujoco.MjData, world_from_marker: np.ndarray) -> None:
+def place_marker(scene: Scene, data: mujoco.MjData, world_from_marker: np.ndarray) -> None:
+    """The F marker (on the calibration plate's mocap body) at ``world_from_marker`` (4, 4),
+    mm, forward kinematics done."""
     plate_from_marker = scene.parts.plate.plate_from_marker()
     place_mocap(scene.model, data, names.PLATE, world_from_marker @ invert(plate_from_marker))
     mujoco.mj_forward(scene.model, data)
@@ -68,7 +70,7 @@ def measure_profiles(seed: int = 0) -> dict:
     """RMS position (mm) and rotation (deg) errors of both profiles and the bound, over the grid."""
     scene = build_scene(load_scenario(seed=seed))
     rng = np.random.default_rng(seed)
-    data = _clear_view(scene)
+    data = clear_view(scene)
     world_from_tracker_mm = world_from_tracker(scene.scenario.tracker)
     marker = scene.parts.markers["plate"]
     camera = scene.parts.stereo_camera
@@ -79,7 +81,7 @@ def measure_profiles(seed: int = 0) -> dict:
     rendered, noisy, depth, centroid_err, missing = [], [], [], [], 0
     with IrStereoRenderer(scene) as ir:
         for i, tracker_from_marker in enumerate(grid_poses(rng)):
-            _place_marker(scene, data, world_from_tracker_mm @ tracker_from_marker)
+            place_marker(scene, data, world_from_tracker_mm @ tracker_from_marker)
             truth = invert(world_from_tracker_mm) @ world_from_body(
                 scene.model, data, names.marker_body("plate")
             )
@@ -95,7 +97,7 @@ def measure_profiles(seed: int = 0) -> dict:
             )["F"]
             leds = noise_tracker.measure_leds_mm(data, "plate")
             noisy.append(_errors(fit_marker_pose(marker.points_mm, leds, timestamp_s=0.0), truth))
-            centroid_err.extend(_centroid_errors(frame.left, truth, marker, rig.K_left))
+            centroid_err.extend(centroid_errors(frame.left, truth, marker, rig.K_left))
             depth.append(truth[2, 3])
             if isinstance(result, MarkerPose):
                 rendered.append(_errors(result, truth))
@@ -125,8 +127,11 @@ def _errors(pose: MarkerPose, truth: np.ndarray) -> tuple[float, float]:
     return position, angle
 
 
-def _centroid_errors(image, tracker_from_marker, marker, k) -> list[float]:
-    """Per-coordinate errors of the detected blobs against the true LED projections (left)."""
+def centroid_errors(image, tracker_from_marker, marker, k) -> list[float]:
+    """Per-coordinate errors (px) of the blobs detected in ``image`` (the left camera's)
+    against the true projections by ``k`` (3, 3) of ``marker``'s LEDs at
+    ``tracker_from_marker`` (4, 4, mm; the tracker frame is the left camera's); LEDs with no
+    blob within 1 px are left out."""
     leds = apply_points(tracker_from_marker, marker.points_mm)
     uvw = leds @ k.T
     truth = uvw[:, :2] / uvw[:, 2:]

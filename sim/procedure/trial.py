@@ -21,7 +21,7 @@ from navigation.calibration.procedure import CalibrationError
 from navigation.geometry import Axis
 from navigation.guidance import GuidanceController, GuidanceSettings, State, make_recoverer
 from navigation.recovery import Recovery, positioning_aid
-from navigation.recovery.projection import warm_up as warm_recovery
+from navigation.recovery.model import warm_up as warm_recovery
 from sim.procedure.oracle import METHOD as ORACLE
 from sim.procedure.oracle import oracle_recoverer
 from sim.procedure.scoring import HoleScore, score_hole

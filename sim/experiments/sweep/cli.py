@@ -103,21 +103,3 @@ def run_sweep_command(args: argparse.Namespace) -> int:
 
 def _interrupt(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m sim.experiments.sweep.cli sweep ...``: the subcommand on its own."""
-    from models.config import ConfigError
-
-    parser = argparse.ArgumentParser(prog="distalnav")
-    add_sweep_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except ConfigError as exc:
-        print(f"distalnav sweep: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -14,7 +14,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from models.config import ConfigError
-from sim.experiments.sweep.cli import main
+from sim.cli import main
 from sim.experiments.sweep.config import load_sweep_config
 from sim.experiments.sweep.runner import run_sweep
 from sim.experiments.sweep.store import TrialStore
@@ -115,7 +115,7 @@ def test_killed_midway_the_command_resumes_to_exactly_n_rows(make_config, tmp_pa
     out = tmp_path / "out"
     args = ["sweep", "--config", str(path), "--workers", "2", "--out", str(out), "--quiet"]
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    proc = subprocess.Popen([sys.executable, "-m", "sim.experiments.sweep.cli", *args], env=env)
+    proc = subprocess.Popen([sys.executable, "-m", "sim.cli", *args], env=env)
     store = TrialStore(out, load_sweep_config(path))
     deadline = time.monotonic() + 120
     while len(store.done()) < 2 and time.monotonic() < deadline and proc.poll() is None:
