@@ -9,7 +9,7 @@ from models.calibration_plate import CalibrationPlate
 from models.drill import Drill
 from models.markers import LedMarker
 from sim.scene import names
-from sim.scene.marker import add_marker
+from sim.scene.marker import add_marker, carrier_back_mm
 from sim.scene.shapes import GEOM, add_body, add_segment, add_shape, add_site, frame_from_axes
 from sim.scene.shapes import translation as tr
 
@@ -86,5 +86,8 @@ def add_plate(spec: mujoco.MjSpec, plate: CalibrationPlate, marker: LedMarker, c
     # plate -y is world up at rest: the post and the marker stand on the plate's upper edge.
     plate_from_marker = plate.plate_from_marker()
     post_foot = [0.0, -height / 2, -plate.thickness_mm / 2]
-    add_segment(body, "plate/post", post_foot, plate_from_marker[:3, 3], 6.0, "aluminium")
+    # The post ends at the carrier's back, not at the marker origin (an LED's centre).
+    post_top = plate_from_marker[:3, :3] @ [0.0, 0.0, carrier_back_mm(marker)]
+    post_top = post_top + plate_from_marker[:3, 3]
+    add_segment(body, "plate/post", post_foot, post_top, 6.0, "aluminium")
     add_marker(body, "plate", marker, plate_from_marker)

@@ -122,3 +122,18 @@ def test_xray_camera_intrinsics_match_the_carm_model(scene):
         scene.model.cam_intrinsic[cam][:2], [carm.source_to_image_mm / 1e3] * 2
     )
     np.testing.assert_allclose(scene.model.cam_sensorsize[cam], [carm.detector_width_mm / 1e3] * 2)
+
+
+def test_no_geom_cuts_into_an_led(scene, data):
+    """Every LED lens is whole: its carrier plate is tangent to it and no mount (the plate's
+    post, a bone pin) passes through it, so no view hides part of a lens behind its own marker."""
+    model = scene.model
+    leds = np.flatnonzero(model.geom_group == names.LED_GROUP)
+    others = np.flatnonzero(model.geom_group != names.LED_GROUP)
+    others = [g for g in others if model.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE]
+    fromto = np.zeros(6)
+    assert len(leds) >= 16
+    for led in leds:
+        for other in others:
+            gap_m = mujoco.mj_geomDistance(model, data, int(led), int(other), 0.01, fromto)
+            assert gap_m > -1e-6, (model.geom(int(led)).name, model.geom(int(other)).name, gap_m)
