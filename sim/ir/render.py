@@ -3,7 +3,9 @@
 The renderer works on a private copy of the compiled model in which every material and geom but
 the LEDs is black and opaque (no specular, reflectance or emission; the soft tissue's 0.3 alpha
 becomes 1, so the thigh hides a marker behind it), the lights and the headlight are off and the LED
-material is white with emission 1.  Each camera's image then goes through :class:`IrSensor`.
+material is white with emission 1.  The windows around the LEDs are re-rendered supersampled
+(:mod:`sim.ir.windows`), so that each pixel there is the area average a sensor pixel integrates.
+Each camera's image then goes through :class:`IrSensor`.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import cv2
 import mujoco
 import numpy as np
 
+from sim.ir.windows import LedWindows
 from sim.scene import names
 from sim.scene.target import TARGET_GROUP
 
@@ -94,10 +97,21 @@ def ir_model(model: mujoco.MjModel) -> mujoco.MjModel:
     return ir
 
 
-class IrStereoRenderer:
-    """Renders :class:`StereoFrame` records of the tracker cameras of a ``sim.scene.Scene``."""
+# Supersampling of the LED windows: 4 leaves 0.005 px of bias in a 5 px LED disc's centroid, where
+# the rasteriser alone (supersample 1) leaves 0.04 px (docs/results.md).
+SUPERSAMPLE = 4
 
-    def __init__(self, scene, sensor: IrSensor | None = None) -> None:
+
+class IrStereoRenderer:
+    """Renders :class:`StereoFrame` records of the tracker cameras of a ``sim.scene.Scene``.
+
+    ``supersample`` (>= 1) is how finely the windows around the LEDs are rendered before they are
+    averaged down to the cameras' pixels; 1 leaves the rasteriser's coverage samples.
+    """
+
+    def __init__(
+        self, scene, sensor: IrSensor | None = None, *, supersample: int = SUPERSAMPLE
+    ) -> None:
         self.sensor = sensor or IrSensor()
         self.model = ir_model(scene.model)
         cam = self.model.camera(names.TRACKER_LEFT).id
@@ -110,14 +124,33 @@ class IrStereoRenderer:
         self._option.geomgroup[TARGET_GROUP] = 1
         self._option.sitegroup[:] = 0
         flags = self._renderer.scene.flags
-        for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX", "mjRND_FOG", "mjRND_HAZE"):
-            flags[getattr(mujoco.mjtRndFlag, flag)] = 0
+        off = {
+            int(getattr(mujoco.mjtRndFlag, flag)): 0
+            for flag in (
+                "mjRND_SHADOW",
+                "mjRND_REFLECTION",
+                "mjRND_SKYBOX",
+                "mjRND_FOG",
+                "mjRND_HAZE",
+            )
+        }
+        for flag, value in off.items():
+            flags[flag] = value
+        leds = np.flatnonzero(self.model.geom_group == names.LED_GROUP)
+        self._windows = (
+            LedWindows(self.model, leds, supersample, self._option, off)
+            if supersample > 1
+            else None
+        )
 
     def radiance(self, data: mujoco.MjData, camera: str) -> np.ndarray:
         """(H, W) float image in [0, 1] of one camera before the sensor."""
         self._renderer.update_scene(data, camera=camera, scene_option=self._option)
         rgb = self._renderer.render()
-        return rgb.max(axis=2).astype(np.float64) / 255.0
+        radiance = rgb.max(axis=2).astype(np.float64) / 255.0
+        if self._windows is None:
+            return radiance
+        return self._windows.refine(radiance, data, camera, self._renderer.scene)
 
     def render(
         self, data: mujoco.MjData, rng: np.random.Generator, timestamp_s: float = 0.0
@@ -129,6 +162,8 @@ class IrStereoRenderer:
 
     def close(self) -> None:
         self._renderer.close()
+        if self._windows is not None:
+            self._windows.close()
 
     def __enter__(self) -> IrStereoRenderer:
         return self
