@@ -44,6 +44,7 @@ from sim.backends.pose_noise_tracker import PoseNoiseTrackerSim
 from sim.experiments.reports import write_json
 from sim.scene import Scene, build_scene, names
 from sim.scene.builder import INITIAL_KEY
+from sim.scene.carm import PARK_SLIDE_MM
 from sim.scene.robot import EE_MARKER_OWNER, add_ee_marker
 from sim.scene.state import world_from_body
 from sim.scene.tracker import world_from_tracker
@@ -79,10 +80,25 @@ class HandEyeScene:
     ee_marker: LedMarker
 
     def make_data(self) -> mujoco.MjData:
+        """The scene at rest with the C-arm slid out of the way (`park_carm`)."""
         data = mujoco.MjData(self.model)
         mujoco.mj_resetDataKeyframe(self.model, data, self.model.key(INITIAL_KEY).id)
+        park_carm(self.model, data)
         mujoco.mj_forward(self.model, data)
         return data
+
+
+def park_carm(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Slide the C-arm ``PARK_SLIDE_MM`` along the table, as settled (qpos and servo target).
+
+    The registration is done with the C-arm out of the way: in its imaging position the
+    intensifier hides the emitter, and with it the temporary marker, from the tracker in most of
+    the registration poses (7 of 12 in the default scene with the rendered rig)."""
+    joint = model.joint(names.CARM_SLIDE)
+    lo, hi = model.jnt_range[joint.id]
+    value = float(np.clip(data.qpos[joint.qposadr[0]] + m_from_mm(PARK_SLIDE_MM), lo, hi))
+    data.qpos[joint.qposadr[0]] = value
+    data.ctrl[model.actuator(names.servo(names.CARM_SLIDE)).id] = value
 
 
 def hand_eye_scene(scenario: Scenario, ee_marker: str = "F") -> HandEyeScene:
@@ -129,10 +145,14 @@ class Measurements:
     tracker_from_ee_marker: np.ndarray
 
 
-STEREO_FRAMES = 8  # rendered frames averaged per pose (the rig's error is mostly per-pose bias)
+# Rendered frames averaged per pose: 3 s at the rig's 20 Hz.  The rig's per-frame rotation noise
+# on the robot marker (~0.25 deg) acts over the lever to the emitter; with 8 frames a pose the
+# registered beam was 1.1 mm off 400 mm down the beam, with 32 0.4-0.5 mm, with 64 0.08 mm
+# (docs/results.md).
+STEREO_FRAMES = 60
 PLATE_AWAY_M = (5.0, -5.0, 0.0)
-# the rendered rig's per-pose triangulation bias (about 1 deg on a 75 mm marker at 1.5 m) shows in
-# the fit's residuals; these limits still catch a marker knocked during the registration
+# the rendered rig's noise shows in the fit's residuals (0.2-0.3 mm, 0.16 deg RMS with 60 frames a
+# pose); these limits still catch a marker knocked during the registration
 STEREO_MAX_RMS_MM, STEREO_MAX_RMS_RAD = 3.0, np.radians(2.5)
 
 
@@ -252,7 +272,9 @@ def run_hand_eye(
     scores.update(
         hand_eye_seed=seed,
         hand_eye_n_poses=protocol.n_poses,
-        hand_eye_tracker_frames=protocol.tracker_frames,
+        hand_eye_tracker_frames=(
+            STEREO_FRAMES if scenario.tracker.source == "stereo" else protocol.tracker_frames
+        ),
         hand_eye_tracker_profile=scenario.tracker.profile,
     )
     if scenario.tracker.source != "stereo":  # the rig's error is the rendered one, not a figure

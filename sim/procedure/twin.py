@@ -24,11 +24,11 @@ from sim.backends.robot import SimRobot
 from sim.backends.stereo_tracker import SimStereoTracker
 from sim.backends.xray_imager import SimXrayImager
 from sim.scene import Scene, build_scene, names
+from sim.scene.carm import PARK_SLIDE_MM
 from sim.scene.state import place_mocap, world_from_body
 from sim.scene.tracker import world_from_tracker
 
 SETTLE_LIMIT_S = 5.0
-CARM_PARK_SLIDE_MM = 700.0
 
 
 def effective_scenario(scenario: Scenario) -> Scenario:
@@ -142,7 +142,7 @@ class Twin:
             self.data.ctrl[act] += np.radians(delta)
         self.advance(SETTLE_LIMIT_S / 5)
 
-    def park_carm(self, slide_mm: float = CARM_PARK_SLIDE_MM) -> None:
+    def park_carm(self, slide_mm: float = PARK_SLIDE_MM) -> None:
         """The technician slides the C-arm along the table, out of the robot's way (its
         intensifier stands between the robot and the thigh in a lateral view)."""
         act = self.model.actuator(names.servo(names.CARM_SLIDE)).id

@@ -34,6 +34,9 @@ from sim.units import m_from_mm
 ISOCENTRE_FROM_XRAY_ROTATION = np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]])
 C_PIECES = 12
 LINK_MASS_KG = 2.0
+# How far the technician slides the C-arm along the table to clear the robot's view of the thigh
+# (its intensifier stands between the robot and the thigh in a lateral view; docs/models.md §15).
+PARK_SLIDE_MM = 700.0
 
 
 def isocentre_from_xray(carm: CArm) -> np.ndarray:

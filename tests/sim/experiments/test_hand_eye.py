@@ -16,6 +16,7 @@ from models.scenario import load_scenario
 from navigation.calibration.hand_eye import nominal_robot_marker_from_robot_base
 from navigation.geometry import invert, rotation_angle_between
 from sim.experiments.hand_eye import (
+    PLATE_AWAY_M,
     HandEyeProtocol,
     hand_eye_scene,
     register_robot,
@@ -26,7 +27,7 @@ from sim.experiments.hand_eye import (
     true_robot_marker_from_robot_base,
 )
 from sim.scene import build_scene, names
-from sim.scene.robot import default_laser_from_ee_marker
+from sim.scene.robot import EE_MARKER_OWNER, default_laser_from_ee_marker
 
 
 @pytest.fixture(scope="module")
@@ -95,3 +96,31 @@ def test_register_robot_writes_a_json_report(scenario, tmp_path):
     assert written["truth_comparison"]["hand_eye_n_poses"] == 4
     assert written["truth_comparison"]["hand_eye_seed"] == 1
     assert written["method"] == report["method"] == "shah+lsq"
+
+
+def _first_hit(model, data, origin_m, target_m, groups):
+    """Id of the first geom of ``groups`` on the segment from ``origin_m`` toward ``target_m``."""
+    geomid = np.array([-1], dtype=np.int32)
+    direction = target_m - origin_m
+    mujoco.mj_ray(model, data, origin_m, direction, groups, 1, -1, geomid)
+    return int(geomid[0])
+
+
+def test_the_tracker_sees_the_temporary_marker_in_every_registration_pose(scenario):
+    """The registration is done with the C-arm slid out of the way: in its imaging position the
+    intensifier hid the emitter from the rig in 7 of the 12 rig poses."""
+    he = hand_eye_scene(scenario)
+    data = he.make_data()
+    data.mocap_pos[he.model.body(names.PLATE).mocapid[0]] = PLATE_AWAY_M
+    groups = np.zeros(6, dtype=np.uint8)
+    groups[[names.VISUAL_GROUP, names.LED_GROUP]] = 1
+    joints = registration_joints(he.scene, HandEyeProtocol(n_poses=12), np.random.default_rng(0))
+    for q in joints:
+        set_robot_joints(he.model, data, q)
+        mujoco.mj_forward(he.model, data)
+        for camera in (names.TRACKER_LEFT, names.TRACKER_RIGHT):
+            eye = data.cam_xpos[he.model.camera(camera).id]
+            for i in range(len(he.ee_marker.points_mm)):
+                led = he.model.geom(names.led_geom(EE_MARKER_OWNER, i)).id
+                hit = _first_hit(he.model, data, eye, data.geom_xpos[led], groups)
+                assert hit == led, (q, camera, i, he.model.geom(hit).name)
