@@ -16,9 +16,11 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from models.scenario import load_scenario
+from sim.experiments import tracking
 from sim.ir import IrStereoRenderer
 from sim.ir.windows import Frustum, LedWindows
 from sim.scene import build_scene, names
+from sim.scene.tracker import world_from_tracker
 from sim.units import pose_mm
 
 SUPERSAMPLE = 4
@@ -96,6 +98,25 @@ def test_windows_are_the_finely_rendered_frame(scene, renderer, fine, roll_deg):
         difference = np.abs(renderer.radiance(data, camera) - expected)
         assert difference.max() <= 1 / SUPERSAMPLE**2, camera
         assert np.count_nonzero(difference > 1e-6) <= 4, camera
+
+
+@pytest.mark.parametrize("u_px", [0.3, 1022.6])
+def test_a_window_cut_by_the_image_edge_is_pasted_in_part(scene, renderer, fine, u_px):
+    """The F marker placed so that its LED 0 projects onto the left or right image edge."""
+    data = tracking.clear_view(scene)
+    k = scene.parts.stereo_camera.intrinsics()
+    depth_mm = 1200.0
+    tracker_from_marker = np.eye(4)
+    tracker_from_marker[:3, 3] = [(u_px - k[0, 2]) * depth_mm / k[0, 0], 0.0, depth_mm]
+    tracker_from_marker[:3, :3] = np.diag([1.0, -1.0, -1.0])  # LEDs face the cameras
+    tracking.place_marker(
+        scene, data, world_from_tracker(scene.scenario.tracker) @ tracker_from_marker
+    )
+    expected = fine(data, names.TRACKER_LEFT)
+    edge = expected[:, :3] if u_px < 1 else expected[:, -3:]
+    assert edge.max() > 0.1  # part of LED 0's disc is in the image
+    difference = np.abs(renderer.radiance(data, names.TRACKER_LEFT) - expected)
+    assert difference.max() <= 1 / SUPERSAMPLE**2
 
 
 def _led_centres(scene, data, camera):
