@@ -11,7 +11,7 @@ frame (black, in the IR view) as rendered.
 Each window is drawn with the camera's own projection narrowed to the window (MuJoCo's frustum at
 the near plane cut to the window's pixel edges) and with only the geoms whose bounding spheres
 reach into the window's view cone (an LED and whatever may hide part of it), so that a window
-costs about a millisecond, not a full frame.
+costs about 2.5 ms here, not a full frame.
 """
 
 from __future__ import annotations
