@@ -97,6 +97,11 @@ def ir_model(model: mujoco.MjModel) -> mujoco.MjModel:
     return ir
 
 
+# Render flags off in every IR view: no shadows, reflections, skybox, fog or haze.
+FLAGS_OFF = {
+    int(getattr(mujoco.mjtRndFlag, flag)): 0
+    for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX", "mjRND_FOG", "mjRND_HAZE")
+}
 # Supersampling of the LED windows: 4 leaves 0.005 px of bias in a 5 px LED disc's centroid, where
 # the rasteriser alone (supersample 1) leaves 0.04 px (docs/results.md).
 SUPERSAMPLE = 4
@@ -123,22 +128,11 @@ class IrStereoRenderer:
         self._option.geomgroup[names.LED_GROUP] = 1
         self._option.geomgroup[TARGET_GROUP] = 1
         self._option.sitegroup[:] = 0
-        flags = self._renderer.scene.flags
-        off = {
-            int(getattr(mujoco.mjtRndFlag, flag)): 0
-            for flag in (
-                "mjRND_SHADOW",
-                "mjRND_REFLECTION",
-                "mjRND_SKYBOX",
-                "mjRND_FOG",
-                "mjRND_HAZE",
-            )
-        }
-        for flag, value in off.items():
-            flags[flag] = value
+        for flag, value in FLAGS_OFF.items():
+            self._renderer.scene.flags[flag] = value
         leds = np.flatnonzero(self.model.geom_group == names.LED_GROUP)
         self._windows = (
-            LedWindows(self.model, leds, supersample, self._option, off)
+            LedWindows(self.model, leds, supersample, self._option, FLAGS_OFF)
             if supersample > 1
             else None
         )

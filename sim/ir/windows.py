@@ -102,6 +102,27 @@ def _geom_spheres(scene: mujoco.MjvScene) -> tuple[np.ndarray, np.ndarray]:
     return centres, radii
 
 
+def _in_view(rel: np.ndarray, radii: np.ndarray, frustum: Frustum) -> np.ndarray:
+    """Indices of the geoms whose bounding spheres (centres ``rel`` (G, 3) in the camera frame:
+    x right, y up, z back; radii (G,), m) reach into the view cone of ``frustum``'s window."""
+    corners = np.array(
+        [
+            [x, y, -frustum.near]
+            for x in (frustum.left, frustum.right)
+            for y in (frustum.bottom, frustum.top)
+        ]
+    )
+    axis = corners.mean(axis=0)
+    axis /= np.linalg.norm(axis)
+    unit = corners / np.linalg.norm(corners, axis=1, keepdims=True)
+    half_angle = np.arccos(np.clip(unit @ axis, -1.0, 1.0)).max()
+    dist = np.linalg.norm(rel, axis=1)
+    inside = dist <= radii
+    angle = np.arccos(np.clip((rel @ axis) / np.maximum(dist, 1e-12), -1.0, 1.0))
+    reach = np.arcsin(np.clip(radii / np.maximum(dist, 1e-12), 0.0, 1.0))
+    return np.flatnonzero(inside | (angle <= half_angle + reach))
+
+
 class LedWindows:
     """Re-renders the windows around the LED geoms ``led_geoms`` of ``model`` at ``supersample``
     times a camera's resolution (``supersample`` >= 2)."""
@@ -145,6 +166,10 @@ class LedWindows:
         front = depth > frustum.near
         if not front.any():
             return radiance
+        # the windows' scenes are built from the same model, data and options as ``full``, so
+        # they hold the same geoms in the same order: their bounds are taken once, here
+        centres, radii = _geom_spheres(full)
+        rel = (centres - origin) @ axes.T
         px_per_m = width / (frustum.right - frustum.left)
         near_xy = frustum.near * led_cam[front, :2] / depth[front, None]
         cols = (near_xy[:, 0] - frustum.left) * px_per_m
@@ -158,9 +183,8 @@ class LedWindows:
             c1, r1 = c0 + size_px, r0 + size_px
             if c1 <= 0 or r1 <= 0 or c0 >= width or r0 >= height:
                 continue
-            window = self._render_window(
-                renderer, data, camera, frustum.cut((c0, c1), (r0, r1), (width, height))
-            )
+            cut = frustum.cut((c0, c1), (r0, r1), (width, height))
+            window = self._render_window(renderer, data, camera, cut, _in_view(rel, radii, cut))
             wc0, wr0 = max(0, -c0), max(0, -r0)
             out[max(0, r0) : min(height, r1), max(0, c0) : min(width, c1)] = window[
                 wr0 : wr0 + min(height, r1) - max(0, r0), wc0 : wc0 + min(width, c1) - max(0, c0)
@@ -168,41 +192,22 @@ class LedWindows:
         return out
 
     def _render_window(
-        self, renderer: mujoco.Renderer, data: mujoco.MjData, camera: str, frustum: Frustum
+        self,
+        renderer: mujoco.Renderer,
+        data: mujoco.MjData,
+        camera: str,
+        frustum: Frustum,
+        keep: np.ndarray,
     ) -> np.ndarray:
+        """(N, N) area-averaged window drawn with the scene's geoms ``keep`` only."""
         renderer.update_scene(data, camera=camera, scene_option=self._option)
         scene = renderer.scene
-        origin, axes = _camera_axes(scene)
-        self._keep_only(scene, self._in_view(scene, origin, axes, frustum))
+        self._keep_only(scene, keep)
         for k in range(2):
             frustum.set_on(scene.camera[k])
         fine = renderer.render().max(axis=2).astype(np.float32) / 255.0
         side = fine.shape[0] // self.supersample
         return cv2.resize(fine, (side, side), interpolation=cv2.INTER_AREA).astype(np.float64)
-
-    @staticmethod
-    def _in_view(
-        scene: mujoco.MjvScene, origin: np.ndarray, axes: np.ndarray, frustum: Frustum
-    ) -> np.ndarray:
-        """Indices of the geoms whose bounding spheres reach into the window's view cone."""
-        centres, radii = _geom_spheres(scene)
-        corners = np.array(
-            [
-                [x, y, -frustum.near]
-                for x in (frustum.left, frustum.right)
-                for y in (frustum.bottom, frustum.top)
-            ]
-        )
-        axis = corners.mean(axis=0)
-        axis /= np.linalg.norm(axis)
-        unit = corners / np.linalg.norm(corners, axis=1, keepdims=True)
-        half_angle = np.arccos(np.clip(unit @ axis, -1.0, 1.0)).max()
-        rel = (centres - origin) @ axes.T
-        dist = np.linalg.norm(rel, axis=1)
-        inside = dist <= radii
-        angle = np.arccos(np.clip((rel @ axis) / np.maximum(dist, 1e-12), -1.0, 1.0))
-        reach = np.arcsin(np.clip(radii / np.maximum(dist, 1e-12), 0.0, 1.0))
-        return np.flatnonzero(inside | (angle <= half_angle + reach))
 
     @staticmethod
     def _keep_only(scene: mujoco.MjvScene, keep: np.ndarray) -> None:

@@ -18,6 +18,7 @@ from scipy.spatial.transform import Rotation
 from models.scenario import load_scenario
 from sim.experiments import tracking
 from sim.ir import IrStereoRenderer
+from sim.ir.render import FLAGS_OFF
 from sim.ir.windows import Frustum, LedWindows
 from sim.scene import build_scene, names
 from sim.scene.tracker import world_from_tracker
@@ -46,8 +47,8 @@ def fine(renderer):
     big = mujoco.Renderer(
         model, height=renderer.height * SUPERSAMPLE, width=renderer.width * SUPERSAMPLE
     )
-    for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX", "mjRND_FOG", "mjRND_HAZE"):
-        big.scene.flags[getattr(mujoco.mjtRndFlag, flag)] = 0
+    for flag, value in FLAGS_OFF.items():
+        big.scene.flags[flag] = value
 
     def render(data, camera):
         big.update_scene(data, camera=camera, scene_option=renderer._option)
