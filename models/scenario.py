@@ -21,6 +21,7 @@ from models.femur import FemurPhantom, Thigh
 from models.markers import LedMarker
 from models.nail import NailDeformation, NailDesign
 from models.procedure import ErrorSources, Events, Surgeon
+from models.recovery_settings import RecoverySettings
 from models.robot import JOINT_NAMES, LaserRobot
 from models.tracker import PoseNoiseTracker, StereoCamera
 
@@ -164,6 +165,9 @@ class Scenario:
     surgeon: Surgeon = param(Surgeon(), doc="the simulated surgeon's hand")
     errors: ErrorSources = param(ErrorSources(), doc="error sources of the twin (off: exact)")
     events: Events = param(Events(), doc="what happens after imaging")
+    recovery: RecoverySettings = param(
+        RecoverySettings(), doc="navigation's hole-axis recovery methods: thresholds, switches"
+    )
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -7,26 +7,19 @@ from navigation.guidance.controller import (
     Cycle,
     GuidanceController,
     GuidanceSettings,
-    ImagingSetup,
-    Recoverer,
     State,
 )
-from navigation.guidance.methods import METHODS, make_recoverer
 from navigation.guidance.pose_window import StaticWindow, mean_pose
 from navigation.guidance.targets import HoleTarget, bone_marker_from_xray, targets_from_recovery
 
 __all__ = [
-    "METHODS",
     "Cycle",
     "GuidanceController",
     "GuidanceSettings",
     "HoleTarget",
-    "ImagingSetup",
-    "Recoverer",
     "State",
     "StaticWindow",
     "bone_marker_from_xray",
-    "make_recoverer",
     "mean_pose",
     "targets_from_recovery",
 ]

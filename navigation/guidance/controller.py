@@ -21,21 +21,18 @@ turns it off in that same cycle.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 
 import numpy as np
 
-from hardware.interface import DeviceError, Devices, RobotState, TrackerFrame, XrayShot
+from hardware.interface import DeviceError, Devices, RobotState, TrackerFrame
 from models.robot import LaserRobot
 from navigation.geometry import Axis, invert
 from navigation.guidance.pose_window import StaticWindow
 from navigation.guidance.targets import HoleTarget, targets_from_recovery
 from navigation.kinematics import UnreachableError, beam_axis, beam_residual, inverse_kinematics
-from navigation.recovery import Recovery
-
-Recoverer = Callable[[XrayShot], Recovery]
+from navigation.recovery import ImagingSetup, Recoverer, Recovery
 
 
 class State(StrEnum):
@@ -75,17 +72,6 @@ class GuidanceSettings:
 
 
 @dataclass(frozen=True)
-class ImagingSetup:
-    """What calibration gives imaging: ``K`` (3, 3) px, the distortion, the fixed
-    ``carm_marker_from_xray`` (4, 4, mm) and the detector size (width, height) px."""
-
-    K: np.ndarray
-    distortion: object
-    carm_marker_from_xray: np.ndarray
-    size_px: tuple[int, int]
-
-
-@dataclass(frozen=True)
 class Cycle:
     """One controller cycle: when, the state after it, the laser, why (if not guiding), the hole,
     the beam's residual against its target at the hole (rad, mm), the controller's own compute
@@ -117,12 +103,12 @@ class GuidanceController:
         robot: LaserRobot,
         robot_marker_from_robot_base: np.ndarray,
         imaging: ImagingSetup,
-        recover: Recoverer,
+        recoverer: Recoverer,
         settings: GuidanceSettings | None = None,
     ) -> None:
         self.devices, self.robot_model, self.imaging = devices, robot, imaging
         self.robot_base_from_robot_marker = invert(robot_marker_from_robot_base)
-        self.recover = recover
+        self.recoverer = recoverer
         self.settings = s = settings or GuidanceSettings()
         probe_xray = np.array([0.0, 0.0, s.probe_depth_mm, 1.0])
         probe = (imaging.carm_marker_from_xray @ probe_xray)[:3]
@@ -209,7 +195,7 @@ class GuidanceController:
             return (np.nan, np.nan)
         shot = self._io(self.devices.imager.acquire)
         self.shots += 1
-        recovery = self.recover(shot)
+        recovery = self.recoverer.recover(shot.image, self.imaging)
         self.recoveries.append(recovery)
         if not recovery.ok:
             wants_aid = "aid_score" in recovery.quality and self.shots < self.settings.max_shots

@@ -1,31 +1,44 @@
-"""Distal hole-axis recovery: one X-ray shot (plus calibration and the nail design) in, each
-distal hole's axis in the ``xray`` frame with quality figures out, or a refusal with its reason."""
+"""Distal hole-axis recovery: one X-ray shot and its calibrated imaging set-up (plus the nail
+design) in, each distal hole's axis in the ``xray`` frame with quality figures out, or a refusal
+with its reason.
+
+Every method is a :class:`Recoverer` built by name from :data:`METHODS` with
+:func:`make_recoverer`; its thresholds are the scenario's ``[recovery.<method>]`` settings
+(:mod:`models.recovery_settings`).
+"""
 
 from navigation.recovery.ellipse import Ellipse, fit_ellipse
-from navigation.recovery.frontoparallel import (
-    PositioningAid,
-    positioning_aid,
-    recover_frontoparallel,
-    resolve_sign,
-)
-from navigation.recovery.model import recover_model
+from navigation.recovery.frontoparallel import FrontoparallelRecoverer
+from navigation.recovery.imaging import ImagingSetup, undistorted
+from navigation.recovery.model import ModelRecoverer
+from navigation.recovery.positioning_aid import PositioningAid, positioning_aid, resolve_sign
+from navigation.recovery.recoverer import Recoverer
+from navigation.recovery.registry import METHODS, make_recoverer, needs_tool_curve
 from navigation.recovery.result import HoleEstimate, Recovery, RecoveryRefused, check_shot
-from navigation.recovery.toolcurve import HoleBlob, ToolCurve, hole_areas, recover_toolcurve
+from navigation.recovery.toolcurve import HoleBlob, ToolCurve, ToolcurveRecoverer, hole_areas
+from navigation.recovery.twoshot import recover_two_shots
 
 __all__ = [
+    "METHODS",
     "Ellipse",
+    "FrontoparallelRecoverer",
     "HoleBlob",
     "HoleEstimate",
+    "ImagingSetup",
+    "ModelRecoverer",
     "PositioningAid",
+    "Recoverer",
     "Recovery",
     "RecoveryRefused",
     "ToolCurve",
+    "ToolcurveRecoverer",
     "check_shot",
     "fit_ellipse",
     "hole_areas",
+    "make_recoverer",
+    "needs_tool_curve",
     "positioning_aid",
-    "recover_frontoparallel",
-    "recover_model",
-    "recover_toolcurve",
+    "recover_two_shots",
     "resolve_sign",
+    "undistorted",
 ]

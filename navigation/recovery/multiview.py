@@ -15,14 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from models.recovery_settings import PieceFitSettings
 from navigation.recovery.piecefit import (
-    LAMBDA_MIN,
-    MAX_ITERATIONS,
-    STOP_DECREASE_NOISE_VAR,
+    FitState,
     PieceModel,
     Roi,
-    _evaluate,
-    _State,
+    evaluate,
     extra_bounds,
     extra_names,
     initial_background,
@@ -54,7 +52,7 @@ class ViewsFit:
 
 def _states(pose1, views, extras, betas):
     return [
-        _State(view.xray_from_xray1 @ pose1, e, b)
+        FitState(view.xray_from_xray1 @ pose1, e, b)
         for view, e, b in zip(views, extras, betas, strict=True)
     ]
 
@@ -63,9 +61,12 @@ def fit_piece_views(
     views: list[View],
     start: np.ndarray,
     piece: PieceModel,
-    max_iterations: int = 2 * MAX_ITERATIONS,
+    settings: PieceFitSettings | None = None,
 ) -> ViewsFit:
-    """The pose (in ``xray1``) of the nail piece that best explains every view, from ``start``."""
+    """The pose (in ``xray1``) of the nail piece that best explains every view, from ``start``;
+    twice one view's ``settings.max_iterations`` at most."""
+    fit = settings or PieceFitSettings()
+    max_iterations, stop = 2 * fit.max_iterations, fit.stop_decrease_noise_var
     pose = np.asarray(start, dtype=np.float64).copy()
     n_extra = len(extra_names())
     extras = [initial_extras(piece) for _ in views]
@@ -75,13 +76,13 @@ def fit_piece_views(
     widths = [n_extra + b.size for b in betas]
     n_params = 6 + sum(widths)
 
-    def evaluate(pose, extras, betas, jacobian):
+    def evaluate_views(pose, extras, betas, jacobian):
         rows, jacs, cost = [], [], 0.0
         offset = 6
         for view, state, width in zip(
             views, _states(pose, views, extras, betas), widths, strict=True
         ):
-            r, jac, c = _evaluate(view.roi, state, piece, jacobian)
+            r, jac, c = evaluate(view.roi, state, piece, jacobian)
             prior, prior_jac = prior_terms(state.extras, piece)
             cost += c + float(prior @ prior)
             rows.extend([r, prior])
@@ -109,7 +110,7 @@ def fit_piece_views(
             offset += n_extra + b.size
         return new_pose, new_extras, new_betas
 
-    r, jac, cost = evaluate(pose, extras, betas, True)
+    r, jac, cost = evaluate_views(pose, extras, betas, True)
     lam, iterations = 1e-3, 1
     while iterations < max_iterations:
         a = jac.T @ jac
@@ -118,20 +119,20 @@ def fit_piece_views(
         decrease = 0.0
         while iterations < max_iterations and lam < 1e12:
             step = np.linalg.solve(a + lam * diag, -g)
-            if -(2.0 * g @ step + step @ a @ step) < 0.5 * STOP_DECREASE_NOISE_VAR:
+            if -(2.0 * g @ step + step @ a @ step) < 0.5 * stop:
                 break
             trial = stepped(step)
-            _, _, new_cost = evaluate(*trial, False)
+            _, _, new_cost = evaluate_views(*trial, False)
             iterations += 1
             if new_cost < cost:
                 decrease = cost - new_cost
                 (pose, extras, betas), cost = trial, new_cost
-                lam = max(lam / 3.0, LAMBDA_MIN)
+                lam = max(lam / 3.0, fit.lambda_min)
                 break
             lam *= 10.0
-        if decrease < STOP_DECREASE_NOISE_VAR:
+        if decrease < stop:
             break
-        r, jac, cost = evaluate(pose, extras, betas, True)
+        r, jac, cost = evaluate_views(pose, extras, betas, True)
     chis, start_row = [], 0
     for view, extra in zip(views, extras, strict=True):
         part = r[start_row : start_row + view.roi.n_px]

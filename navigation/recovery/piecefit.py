@@ -7,9 +7,10 @@ In the region of interest (ROI) around a hole the expected counts of pixel ``(u,
 
 with ``L`` the ray's length through the nail piece minus its hole
 (:func:`navigation.recovery.projection.piece_transmission`), ``mu`` the nail's attenuation less
-that of the marrow it displaces (1/mm), ``E`` the enabled extras (``EXTRAS``: the canal by
-default), ``P`` a smooth background of log-counts (``BACKGROUND``) and ``G_sigma`` the detector's
-Gaussian blur (px).  The cost is the Poisson deviance of the grey levels (``NOISE_MODEL``).  The
+that of the marrow it displaces (1/mm), ``E`` the canal's term (``EXTRA_NAMES``: the reamed
+canal's contrast and radius), ``P`` a smooth background of log-counts (cubic B-splines along the
+nail times a polynomial across it) and ``G_sigma`` the detector's Gaussian blur (px, as
+calibration measured it).  The cost is the Poisson deviance of the grey levels.  The
 Jacobian is exact: the blur is linear, so the pose columns are the blurred ``dT/dpose``
 (``T = exp(-mu L - E)``), and the background columns are ``m`` times the basis.
 
@@ -24,45 +25,46 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+from scipy.interpolate import BSpline
 from scipy.spatial.transform import Rotation
 
+from models.recovery_settings import PieceFitSettings
 from navigation.recovery.poisson import poisson_terms
 from navigation.recovery.projection import piece_transmission
 from navigation.recovery.result import RecoveryRefused
 
-__all__ = ["BACKGROUND_DEGREE", "PieceFit", "Roi", "fit_piece", "moved", "start_cost"]
+__all__ = [
+    "EXTRA_NAMES",
+    "FitState",
+    "PieceFit",
+    "PieceModel",
+    "Roi",
+    "evaluate",
+    "extra_bounds",
+    "fit_piece",
+    "initial_background",
+    "initial_extras",
+    "moved",
+    "prior_terms",
+    "start_cost",
+]
 
-BACKGROUND_DEGREE = 2
-ROI_PAD_PX = 4  # box beyond the ROI's oriented rectangle: the blur's reach
-MAX_ITERATIONS = 40
-# stop when a step gains less than this many noise variances: the pose is then within a small
-# fraction of its own statistical uncertainty (a cost 1 variance above the minimum is 1 sigma)
-STOP_DECREASE_NOISE_VAR = 0.1
-LAMBDA_MIN = 1e-4  # damping floor: a rejected step costs one evaluation to climb back
-NOISE_MODEL = "poisson"
 # the canal (the reamed medullary canal around the nail, whose filling differs from the cortex
 # beyond it): its edge lies half a millimetre outside the nail's and, left to the smooth
 # background, biased the nail's apparent width and so the depth (1.3 mm at the hole at 45 mm)
-EXTRAS: tuple[str, ...] = ("canal",)
-_EXTRA_PARAMS = {"hole": ("k_h",), "canal": ("k_c", "r_c"), "tunnel": ("k_t", "h_t")}
+EXTRA_NAMES = ("k_c", "r_c")  # its contrast (1/mm) and radius (mm)
 
 
 def extra_names() -> tuple[str, ...]:
     """Names of the fitted extras, in order."""
-    return tuple(name for extra in EXTRAS for name in _EXTRA_PARAMS[extra])
+    return EXTRA_NAMES
 
 
 def extra_bounds(piece: PieceModel) -> dict[str, tuple[float, float]]:
-    """Bounds of the extras: contrasts within +-0.2/mm, the canal 0-3 mm wider than the nail,
-    the tunnel 0.5-12 mm beyond it."""
+    """Bounds of the extras: the canal's contrast within +-0.2/mm, its radius 0-3 mm beyond the
+    nail's."""
     r = piece.nail_radius_mm
-    return {
-        "k_h": (-0.2, 0.2),
-        "k_c": (-0.2, 0.2),
-        "r_c": (r, r + 3.0),
-        "k_t": (-0.2, 0.2),
-        "h_t": (r + 0.5, r + 12.0),
-    }
+    return {"k_c": (-0.2, 0.2), "r_c": (r, r + 3.0)}
 
 
 def extra_priors(piece: PieceModel) -> dict[str, tuple[float, float]]:
@@ -86,11 +88,9 @@ def prior_terms(extras: np.ndarray, piece: PieceModel) -> tuple[np.ndarray, np.n
 
 
 def initial_extras(piece: PieceModel) -> np.ndarray:
-    """Starting extras: small negative contrasts (the filling lighter), the canal 0.5 mm wider
-    than the nail, the tunnel as long again as the nail's radius."""
-    r = piece.nail_radius_mm
-    start = {"k_h": 0.0, "k_c": -0.02, "r_c": r + 0.5, "k_t": -0.02, "h_t": 2 * r}
-    return np.array([start[name] for name in extra_names()])
+    """Starting extras: a small negative contrast (the filling lighter), the canal 0.5 mm wider
+    than the nail."""
+    return np.array([-0.02, piece.nail_radius_mm + 0.5])
 
 
 @dataclass(frozen=True)
@@ -119,6 +119,8 @@ class Roi:
         Unit image direction along the nail.
     half_along_px, half_across_px : float
         Rectangle half-sizes, px.
+    settings : PieceFitSettings
+        The box's padding and the background's knots and degree.
 
     Raises
     ------
@@ -134,7 +136,9 @@ class Roi:
         along_px: np.ndarray,
         half_along_px: float,
         half_across_px: float,
+        settings: PieceFitSettings | None = None,
     ) -> None:
+        fit = settings or PieceFitSettings()
         h, w = values.shape
         across = np.array([-along_px[1], along_px[0]])
         corners = np.array(
@@ -144,8 +148,8 @@ class Roi:
                 for b in (-1, 1)
             ]
         )
-        u0, v0 = np.floor(corners.min(0)).astype(int) - ROI_PAD_PX
-        u1, v1 = np.ceil(corners.max(0)).astype(int) + ROI_PAD_PX
+        u0, v0 = np.floor(corners.min(0)).astype(int) - fit.roi_pad_px
+        u1, v1 = np.ceil(corners.max(0)).astype(int) + fit.roi_pad_px
         if u0 < 0 or v0 < 0 or u1 >= w or v1 >= h:
             raise RecoveryRefused("a hole's region of interest leaves the shot")
         self.box = (v0, v1 + 1, u0, u1 + 1)
@@ -158,7 +162,12 @@ class Roi:
         self.dirs = np.ascontiguousarray((rays / np.linalg.norm(rays, axis=0)).T)  # (N, 3)
         self.shape = uu.shape
         self.basis, self.unit = _background_basis(
-            rel[self.mask] @ along_px, rel[self.mask] @ across, half_along_px, half_across_px
+            rel[self.mask] @ along_px,
+            rel[self.mask] @ across,
+            half_along_px,
+            half_across_px,
+            fit.background_knots,
+            fit.background_degree,
         )
         counts = values[v0 : v1 + 1, u0 : u1 + 1].astype(np.float64)
         self.counts = np.maximum(counts[self.mask], 0.0)  # grey levels
@@ -193,10 +202,8 @@ class Roi:
         (M, 6 + n_extras): pose (``d(tau, omega)``, see :mod:`navigation.recovery.projection`)
         then the extras (:func:`extra_names`).
 
-        ``T = exp(-mu L_material - E)``, ``E`` the sum of the enabled terms: ``hole`` ``k_h
-        L_hole``; ``canal`` ``k_c L_canal`` (the canal of radius ``r_c``); ``tunnel`` ``k_t
-        (L_tunnel - L_hole)`` (the tunnel of half-length ``h_t`` beyond the nail); each ``k``
-        the filling's attenuation less the background's, 1/mm.
+        ``T = exp(-mu L_material - k_c L_canal)`` with the canal of radius ``r_c``; ``k_c`` is
+        the canal filling's attenuation less the bone's beyond it, 1/mm.
         """
         names = extra_names()
         extras = initial_extras(piece) if extras is None else extras
@@ -226,27 +233,13 @@ class Roi:
         return value, derivs[self.mask].astype(np.float64)
 
 
-# the log-background: cubic B-splines along the nail (``knots`` intervals over the ROI) times a
-# polynomial across it.  A quadratic over the whole ROI could not follow the bone's own edges
-# along the nail (the metaphysis' cancellous front, the cortex thinning) and biased the hole
-# behind them by 0.3 deg; "poly" (a full polynomial of ``degree``) is kept for comparison.
-BACKGROUND = {"kind": "spline_poly", "degree": BACKGROUND_DEGREE, "knots": 6}
-
-
-def _background_basis(s, c, half_s, half_c):
+def _background_basis(s, c, half_s, half_c, n_intervals: int, degree: int):
     """(M, n) basis of the log-background at along/across offsets (px) and the coefficients
-    ``unit`` (n,) of the constant 1."""
-    degree = BACKGROUND["degree"]
-    if BACKGROUND["kind"] == "poly":
-        scale = max(half_s, half_c)
-        un, vn = s / scale, c / scale
-        terms = [un**i * vn**j for i in range(degree + 1) for j in range(degree + 1 - i)]
-        unit = np.zeros(len(terms))
-        unit[0] = 1.0
-        return np.ascontiguousarray(np.stack(terms, axis=1)), unit
-    from scipy.interpolate import BSpline
-
-    k, n_intervals = 3, BACKGROUND["knots"]
+    ``unit`` (n,) of the constant 1: cubic B-splines along the nail (``n_intervals`` over the
+    ROI) times a polynomial of ``degree`` across it.  A quadratic over the whole ROI could not
+    follow the bone's own edges along the nail (the metaphysis' cancellous front, the cortex
+    thinning) and biased the hole behind them by 0.3 deg."""
+    k = 3
     inner = np.linspace(-half_s - 1, half_s + 1, n_intervals + 1)
     h = inner[1] - inner[0]
     knots = np.r_[inner[0] - h * np.arange(k, 0, -1), inner, inner[-1] + h * np.arange(1, k + 1)]
@@ -263,7 +256,8 @@ def _background_basis(s, c, half_s, half_c):
 @dataclass(frozen=True)
 class PieceFit:
     """One fitted piece: ``xray_from_hole`` (4, 4; z the hole axis, x the nail toward proximal),
-    cost (sum of squared sqrt-count residuals), chi (residual RMS / noise), pixel count,
+    cost (Poisson deviance with the priors, noise variances), chi (Pearson residual RMS),
+    pixel count,
     background coefficients and the Gauss-Newton normal matrix of the pose (6, 6) at the fit."""
 
     xray_from_hole: np.ndarray
@@ -284,46 +278,34 @@ def moved(xray_from_hole: np.ndarray, step: np.ndarray) -> np.ndarray:
     return out
 
 
-def _evaluate(roi: Roi, state: _State, piece: PieceModel, jacobian: bool):
+def evaluate(roi: Roi, state: FitState, piece: PieceModel, jacobian: bool):
     """(weighted residuals (M,), their Jacobian (M, n) or None, cost in noise variances).
 
-    ``NOISE_MODEL`` ``"poisson"``: the cost is the Poisson deviance of the grey levels over the
-    gain, ``2 sum(x log(x / m) - (x - m)) / g``; the residuals ``(m - x) / sqrt(g m)`` and their
-    Jacobian (weights frozen) give the Fisher-scoring step.  ``"sqrt"``: least squares of
-    ``sqrt(m) - sqrt(x)`` over the noise of sqrt(grey).
+    The cost is the Poisson deviance of the grey levels over the gain,
+    ``2 sum(x log(x / m) - (x - m)) / g``; the residuals ``(m - x) / sqrt(g m)`` and their
+    Jacobian (weights frozen) give the Fisher-scoring step.  (Least squares on square-root
+    counts, the first version's choice, is biased in the nearly black nail.)
     """
     t, dt = roi.transmission(state.pose, piece, state.extras, jacobian=jacobian)
-    if NOISE_MODEL == "sqrt":
-        t = np.maximum(t, 1e-12)
-        bg = np.exp(np.clip(roi.basis @ state.beta + roi.offset, -50.0, 50.0))
-        m = bg * t
-        n = 6 + state.extras.size
-        root = np.sqrt(m)
-        r = (root - roi.observed) / roi.noise
-        cost = float(r @ r)
-        if not jacobian:
-            return r, None, cost
-        scale = 0.5 * root / roi.noise
-        jac = np.empty((m.size, n + state.beta.size))
-        jac[:, :n] = (scale / t)[:, None] * dt
-        jac[:, n:] = scale[:, None] * roi.basis
-        return r, jac, cost
     log_bg = roi.basis @ state.beta + roi.offset
     return poisson_terms(t, dt, roi.basis, log_bg, roi.counts, roi.gain, roi._x_log_x)
 
 
 @dataclass(frozen=True)
-class _State:
+class FitState:
+    """The fitted unknowns: pose (4, 4), extras (:data:`EXTRA_NAMES`) and background
+    coefficients."""
+
     pose: np.ndarray
     extras: np.ndarray
     beta: np.ndarray
 
-    def stepped(self, step: np.ndarray, bounds: list[tuple[float, float]]) -> _State:
+    def stepped(self, step: np.ndarray, bounds: list[tuple[float, float]]) -> FitState:
         n = 6 + self.extras.size
         extras = self.extras + step[6:n]
         for j, (lo, hi) in enumerate(bounds):
             extras[j] = min(max(extras[j], lo), hi)
-        return _State(moved(self.pose, step[:6]), extras, self.beta + step[n:])
+        return FitState(moved(self.pose, step[:6]), extras, self.beta + step[n:])
 
 
 def initial_background(roi: Roi, pose: np.ndarray, piece: PieceModel) -> np.ndarray:
@@ -337,8 +319,8 @@ def initial_background(roi: Roi, pose: np.ndarray, piece: PieceModel) -> np.ndar
 def start_cost(roi: Roi, pose: np.ndarray, piece: PieceModel) -> float:
     """The cost (noise variances) of ``pose`` (4, 4) with the starting background and extras:
     a cheap score to compare starts by."""
-    state = _State(pose, initial_extras(piece), initial_background(roi, pose, piece))
-    return _evaluate(roi, state, piece, False)[2]
+    state = FitState(pose, initial_extras(piece), initial_background(roi, pose, piece))
+    return evaluate(roi, state, piece, False)[2]
 
 
 def fit_piece(
@@ -346,34 +328,38 @@ def fit_piece(
     start: np.ndarray,
     piece: PieceModel,
     background: np.ndarray | None = None,
-    max_iterations: int = MAX_ITERATIONS,
     extras: np.ndarray | None = None,
-    stop_decrease: float = STOP_DECREASE_NOISE_VAR,
+    settings: PieceFitSettings | None = None,
+    stop_decrease: float | None = None,
 ) -> PieceFit:
-    """The nail piece's pose, background and extras that minimise the cost (the deviance of
-    ``NOISE_MODEL`` plus the extras' priors, :func:`extra_priors`) from ``start`` (4, 4).
+    """The nail piece's pose, background and extras that minimise the cost (the Poisson
+    deviance plus the extras' priors, :func:`extra_priors`) from ``start`` (4, 4).
 
     ``background`` and ``extras`` start the background coefficients and the extras (default:
     :func:`initial_background`, :func:`initial_extras`).
 
     Levenberg-Marquardt (Fisher scoring) with Marquardt's diagonal scaling; a trial step is
     evaluated without its Jacobian, which is computed once the step is accepted.  Stops when an
-    accepted step gains less than ``stop_decrease`` noise variances, when no step gains, or after
-    ``max_iterations`` evaluations.
+    accepted step gains less than ``stop_decrease`` noise variances (default: the settings'
+    ``stop_decrease_noise_var``), when no step gains, or after ``settings.max_iterations``
+    evaluations.
     """
+    fit = settings or PieceFitSettings()
+    max_iterations = fit.max_iterations
+    stop_decrease = fit.stop_decrease_noise_var if stop_decrease is None else stop_decrease
     pose = np.asarray(start, dtype=np.float64).copy()
     beta = initial_background(roi, pose, piece) if background is None else background.copy()
     extras = initial_extras(piece) if extras is None else np.array(extras, dtype=np.float64)
-    state = _State(pose, extras, beta)
+    state = FitState(pose, extras, beta)
     limits = extra_bounds(piece)
     bounds = [limits[name] for name in extra_names()]
 
     extra_cols = slice(6, 6 + state.extras.size)
 
-    def evaluate(state: _State, jacobian: bool):
+    def with_priors(state: FitState, jacobian: bool):
         """The pixels' residuals and Jacobian, the normal equations (priors added) and the
         cost."""
-        r, jac, cost = _evaluate(roi, state, piece, jacobian)
+        r, jac, cost = evaluate(roi, state, piece, jacobian)
         prior, prior_jac = prior_terms(state.extras, piece)
         cost += float(prior @ prior)
         if not jacobian:
@@ -383,7 +369,7 @@ def fit_piece(
         g[extra_cols] += prior_jac.T @ prior
         return r, jac, (a, g), cost
 
-    r, _, (a, g), cost = evaluate(state, True)
+    r, _, (a, g), cost = with_priors(state, True)
     enough = stop_decrease
     lam, growth = 1e-3, 2.0
     iterations = 1
@@ -400,22 +386,22 @@ def fit_piece(
             if predicted < 0.5 * enough:
                 break  # converged: no step can gain enough
             trial = state.stepped(step, bounds)
-            new_cost = evaluate(trial, False)[3]
+            new_cost = with_priors(trial, False)[3]
             iterations += 1
             if new_cost < cost:
                 decrease = cost - new_cost
                 state, cost = trial, new_cost
                 # Nielsen's damping update: shrink as far as the model predicted the gain
                 rho = decrease / predicted
-                lam = max(lam * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), LAMBDA_MIN)
+                lam = max(lam * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3), fit.lambda_min)
                 growth = 2.0
                 break
             lam *= growth
             growth *= 2.0
         if decrease < enough:
             break
-        r, _, (a, g), cost = evaluate(state, True)
-    chi = float(np.sqrt(np.mean(r**2)))  # Pearson (or sqrt-domain) residual RMS: 1 if it fits
+        r, _, (a, g), cost = with_priors(state, True)
+    chi = float(np.sqrt(np.mean(r**2)))  # Pearson residual RMS: 1 if it fits
     normal = a[:6, :6].copy()
     return PieceFit(
         state.pose, cost, chi, int(r.size), state.beta, iterations, normal, state.extras

@@ -1,6 +1,7 @@
 """The one shape every recovery method returns, and the checks every shot passes first.
 
-A method takes ``(image, K, distortion, nail)`` and returns a :class:`Recovery`: ``status`` is
+A method (a :class:`navigation.recovery.recoverer.Recoverer`) takes a shot and its imaging set-up
+and returns a :class:`Recovery`: ``status`` is
 ``"ok"`` with one :class:`HoleEstimate` per distal hole (axis in the ``xray`` frame, mm) and the
 method's quality figures, or ``"refused"`` with the reason and no axes.  Refusing is always
 allowed and never wrong; a guessed axis is.
@@ -12,10 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from models.recovery_settings import ShotChecks
 from navigation.geometry import Axis
-
-BLANK_CONTRAST = 0.05  # (max - min) / max of a shot with nothing in it
-SATURATED_FRACTION = 0.5
 
 
 class RecoveryRefused(ValueError):
@@ -50,11 +49,15 @@ class Recovery:
         return self.status == "ok"
 
 
-def check_shot(image: np.ndarray, size_px: tuple[int, int]) -> None:
+def check_shot(
+    image: np.ndarray, size_px: tuple[int, int], checks: ShotChecks | None = None
+) -> None:
     """Refuse a shot that is not a (H, W) uint16 image of the calibrated size, blank or saturated.
 
-    ``size_px`` is (width, height) of the calibrated detector.
+    ``size_px`` is (width, height) of the calibrated detector; ``checks`` the blank and
+    saturation thresholds (default :class:`ShotChecks`).
     """
+    checks = checks or ShotChecks()
     if not isinstance(image, np.ndarray) or image.dtype != np.uint16 or image.ndim != 2:
         what = getattr(image, "dtype", type(image).__name__)
         raise RecoveryRefused(f"the shot must be a 2-D uint16 image, got {what}")
@@ -66,8 +69,8 @@ def check_shot(image: np.ndarray, size_px: tuple[int, int]) -> None:
     top = int(np.iinfo(np.uint16).max)
     for level, what in ((top, "saturated"), (0, "black")):
         fraction = np.count_nonzero(image == level) / image.size
-        if fraction > SATURATED_FRACTION:
+        if fraction > checks.saturated_fraction:
             raise RecoveryRefused(f"the shot is {what}: {fraction:.0%} of its pixels at {level}")
     brightest = float(image.max())
-    if brightest == 0.0 or (brightest - float(image.min())) / brightest < BLANK_CONTRAST:
+    if brightest == 0.0 or (brightest - float(image.min())) / brightest < checks.blank_contrast:
         raise RecoveryRefused("the shot is blank: no contrast")

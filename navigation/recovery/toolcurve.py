@@ -13,10 +13,11 @@ What one lateral shot gives, per hole:
 - the tilt direction: a round hole seen obliquely shrinks along the tilt, so the axis tilts *about*
   the ellipse's major axis (the minor axis gives the direction in which it leans);
 - NOT the tilt sign: tilting by +phi or -phi about the major axis gives the same ellipse, so the
-  area and the ellipse cannot tell them apart.  :func:`recover_toolcurve` returns the ``sign``
-  asked for (default +1, about the canonical major axis, see :func:`_major_axis_xray`) with
-  ``quality["sign_ambiguous"] = 1.0`` whenever ``phi`` is above ``SIGN_AMBIGUOUS_BELOW_DEG``; call
-  again with ``sign=-1`` for the mirror candidate, or pass ``refuse_ambiguous=True`` to refuse.
+  area and the ellipse cannot tell them apart.  :class:`ToolcurveRecoverer` returns the ``sign``
+  it was built with (default +1, about the canonical major axis, see :func:`_major_axis_xray`)
+  with ``quality["sign_ambiguous"] = 1.0`` whenever ``phi`` is above the settings'
+  ``sign_ambiguous_below_deg``; one built with ``sign=-1`` gives the mirror candidate, and
+  ``refuse_ambiguous`` (the default, as guidance needs one axis) refuses such a shot.
 - the hole centre: the ellipse centre back-projected at the depth ``z = f * d_nail / w_px`` from the
   nail's apparent width.
 
@@ -26,24 +27,20 @@ The intensifier's distortion (a few px) is not corrected here.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from models.nail import NailDesign
+from models.recovery_settings import ShotChecks, ToolcurveSettings
 from navigation.geometry import Axis
-from navigation.recovery.result import HoleEstimate, Recovery, RecoveryRefused, check_shot
+from navigation.recovery.imaging import ImagingSetup
+from navigation.recovery.recoverer import run_guarded
+from navigation.recovery.result import HoleEstimate, Recovery, RecoveryRefused
 
 METHOD = "toolcurve"
-SMOOTH_SIGMA_PX = 1.5
-HOLE_LEVEL = 0.5  # a hole pixel is brighter than this fraction of the band's surroundings
-MIN_FILL = 0.8  # blob area / fitted-ellipse area below this: not elliptic
-MIN_HOLE_AREA_PX = 20.0
-MIN_NAIL_ASPECT = 3.0  # nail band length / width
-SIGN_AMBIGUOUS_BELOW_DEG = 0.5  # below this the two signs give (nearly) the same axis
-CURVE_TOLERANCE = 0.05  # areas this fraction beyond the curve's range are clipped, not refused
 
 
 @dataclass(frozen=True)
@@ -94,11 +91,12 @@ class ToolCurve:
             raise ValueError("the tool curve is not decreasing over its range")
         return curve
 
-    def angle_from_area(self, area_px: float) -> float:
-        """Tilt (deg) whose area is ``area_px``: clipped just outside the range, else refused."""
+    def angle_from_area(self, area_px: float, tolerance: float = 0.05) -> float:
+        """Tilt (deg) whose area is ``area_px``: clipped within ``tolerance`` (a fraction of the
+        curve's span) beyond its range, refused further out."""
         top, bottom = float(self.area(self.lo_deg)), float(self.area(self.hi_deg))
         span = top - bottom
-        if area_px > top + CURVE_TOLERANCE * span or area_px < bottom - CURVE_TOLERANCE * span:
+        if area_px > top + tolerance * span or area_px < bottom - tolerance * span:
             raise RecoveryRefused(
                 f"hole area {area_px:.0f} px^2 outside the tool curve's "
                 f"[{bottom:.0f}, {top:.0f}] px^2 ({self.lo_deg:g}-{self.hi_deg:g} deg)"
@@ -114,12 +112,9 @@ class ToolCurve:
         return float(np.clip(inside[0], self.lo_deg, self.hi_deg))
 
 
-def _smooth(image: np.ndarray) -> np.ndarray:
-    return cv2.GaussianBlur(image.astype(np.float32), (0, 0), SMOOTH_SIGMA_PX)
-
-
-def nail_band(smooth: np.ndarray) -> tuple[np.ndarray, NailBand]:
-    """The filled nail-band mask (bool) and its geometry; RecoveryRefused if there is none."""
+def nail_band(smooth: np.ndarray, min_aspect: float = 3.0) -> tuple[np.ndarray, NailBand]:
+    """The filled nail-band mask (bool) and its geometry; RecoveryRefused if there is none or
+    it is shorter than ``min_aspect`` times its width."""
     logs = np.log1p(smooth)
     threshold, _ = cv2.threshold(
         cv2.normalize(logs, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8),
@@ -148,7 +143,7 @@ def nail_band(smooth: np.ndarray) -> tuple[np.ndarray, NailBand]:
     s = (pts - mean) @ axis
     width = _median_width(filled.astype(bool), vt[1])
     length = float(np.ptp(s))
-    if width < 3.0 or length < MIN_NAIL_ASPECT * width:
+    if width < 3.0 or length < min_aspect * width:
         raise RecoveryRefused(f"no nail band: the dark region is {length:.0f}x{width:.0f} px")
     # The tip is the end of the band inside the shot; the other end leaves it.
     h, w = smooth.shape
@@ -179,15 +174,18 @@ def _median_width(mask: np.ndarray, across: np.ndarray, near_px=None, reach_px=6
     return float(np.median(widths))
 
 
-def hole_areas(image: np.ndarray) -> tuple[list[HoleBlob], NailBand]:
+def hole_areas(
+    image: np.ndarray, settings: ToolcurveSettings | None = None
+) -> tuple[list[HoleBlob], NailBand]:
     """The bright hole-like blobs enclosed by the dark nail band, most distal first.
 
-    A hole pixel is inside the filled band and brighter than ``HOLE_LEVEL`` of the median level
-    just outside the band.  Blobs touching the band's outline, smaller than ``MIN_HOLE_AREA_PX``
-    or filling less than ``MIN_FILL`` of their fitted ellipse are dropped.
+    A hole pixel is inside the filled band and brighter than ``settings.hole_level`` of the
+    median level just outside the band.  Blobs touching the band's outline or smaller than
+    ``settings.min_hole_area_px`` are dropped; each blob's ``fill`` says how elliptic it is.
     """
-    smooth = _smooth(image)
-    filled, band = nail_band(smooth)
+    s = settings or ToolcurveSettings()
+    smooth = cv2.GaussianBlur(image.astype(np.float32), (0, 0), s.smooth_sigma_px)
+    filled, band = nail_band(smooth, s.min_nail_aspect)
     band_u8 = filled.astype(np.uint8)
     ring = cv2.dilate(band_u8, np.ones((15, 15), np.uint8)) & ~cv2.dilate(
         band_u8, np.ones((5, 5), np.uint8)
@@ -195,17 +193,17 @@ def hole_areas(image: np.ndarray) -> tuple[list[HoleBlob], NailBand]:
     outside = float(np.median(smooth[ring.astype(bool)]))
     # The apparent width at half the outside level (the dark mask misses the rod's thin edges).
     near = cv2.dilate(band_u8, np.ones((9, 9), np.uint8)).astype(bool)
-    half = (near & (smooth < HOLE_LEVEL * outside)).astype(np.uint8)
+    half = (near & (smooth < s.hole_level * outside)).astype(np.uint8)
     contours, _ = cv2.findContours(half, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     cv2.drawContours(half, [max(contours, key=cv2.contourArea)], -1, 1, thickness=cv2.FILLED)
     half = half.astype(bool)
     inner = cv2.erode(band_u8, np.ones((3, 3), np.uint8)).astype(bool)
-    bright = (inner & (smooth > HOLE_LEVEL * outside)).astype(np.uint8)
+    bright = (inner & (smooth > s.hole_level * outside)).astype(np.uint8)
     contours, _ = cv2.findContours(bright, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     blobs = []
     for contour in contours:
         area = float(cv2.contourArea(contour)) + 0.5 * len(contour)  # pixel-count area
-        if area < MIN_HOLE_AREA_PX or len(contour) < 5:
+        if area < s.min_hole_area_px or len(contour) < 5:
             continue
         (cu, cv), (d1, d2), angle_deg = cv2.fitEllipse(contour)
         major, minor = max(d1, d2), min(d1, d2)
@@ -232,74 +230,97 @@ def _major_axis_xray(K: np.ndarray, centre_px, angle_rad: float, ray: np.ndarray
     return step / np.linalg.norm(step)
 
 
-def recover_toolcurve(
-    image: np.ndarray,
-    K: np.ndarray,
-    curve: ToolCurve | Mapping[str, ToolCurve],
-    nail: NailDesign,
-    *,
-    sign: int = 1,
-    refuse_ambiguous: bool = False,
-    size_px: tuple[int, int] | None = None,
-) -> Recovery:
-    """Each distal hole's axis in ``xray`` from one shot, or a refusal with its reason.
+@dataclass(frozen=True)
+class ToolcurveRecoverer:
+    """Seed 000's tool-curve method for one nail design and its pre-operative database.
 
-    ``curve`` is one tool curve for every hole or one per hole name (the database measures each
-    hole separately; the hole near the tip shrinks more slowly).  ``sign`` picks one of the
-    two mirror candidates (see the module docstring).  Quality per hole: ``tilt_deg`` (from the
-    ray through the hole), ``area_px``, ``fill``, ``sign_ambiguous``, ``depth_mm``.
-    ``size_px`` (width, height) is the calibrated detector size for :func:`check_shot`; None takes
-    the shot's own size (the type, blank and saturation checks still run).
+    ``tool_curve`` is one curve for every hole or one per hole name (the database measures each
+    hole separately; the hole near the tip shrinks more slowly); ``sign`` picks one of the two
+    mirror candidates (see the module docstring).  Quality per hole: ``tilt_deg`` (from the ray
+    through the hole), ``area_px``, ``fill``, ``sign_ambiguous``, ``depth_mm``.  The
+    intensifier's distortion is not corrected (seed 000 does not).
     """
-    if sign not in (1, -1):
-        raise ValueError(f"sign must be +1 or -1, got {sign}")
-    K = np.asarray(K, float)
-    try:
-        if size_px is None and isinstance(image, np.ndarray) and image.ndim == 2:
-            size_px = (image.shape[1], image.shape[0])
-        check_shot(image, size_px or (0, 0))
-        blobs, band = hole_areas(image)
-        wanted = len(nail.holes)
-        holes = [b for b in blobs if b.fill >= MIN_FILL]
-        if len(blobs) > len(holes) and len(holes) < wanted:
-            raise RecoveryRefused(
-                f"non-elliptic blobs: {len(blobs) - len(holes)} of {len(blobs)} fill less "
-                f"than {MIN_FILL:.0%} of their ellipse"
-            )
-        if len(holes) < wanted:
-            raise RecoveryRefused(
-                f"found {len(holes)} holes in the nail band, the design has {wanted}"
-            )
-        if len(holes) > wanted:  # keep the largest, in band order
-            keep = sorted(holes, key=lambda b: -b.area_px)[:wanted]
-            holes = [b for b in holes if b in keep]
+
+    nail: NailDesign
+    tool_curve: ToolCurve | Mapping[str, ToolCurve]
+    settings: ToolcurveSettings = field(default_factory=ToolcurveSettings)
+    checks: ShotChecks = field(default_factory=ShotChecks)
+    sign: int = 1
+    method: str = METHOD
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.nail, NailDesign):
+            raise TypeError(f"nail: expected a NailDesign, got {type(self.nail).__name__}")
+        if self.sign not in (1, -1):
+            raise ValueError(f"sign must be +1 or -1, got {self.sign}")
+
+    def recover(self, image: np.ndarray, imaging: ImagingSetup) -> Recovery:
+        """Each distal hole's axis in ``xray`` from one shot, or a refusal with its reason."""
+        K = np.asarray(imaging.K, float)
+        return run_guarded(self.method, image, imaging, self.checks, lambda: self._solve(image, K))
+
+    def _solve(self, image: np.ndarray, K: np.ndarray) -> Recovery:
+        s, nail = self.settings, self.nail
+        blobs, band = hole_areas(image, s)
+        holes = _hole_blobs(blobs, len(nail.holes), s.min_fill)
         estimates, ambiguous = [], False
         for hole, blob in zip(nail.holes, holes, strict=True):
+            curve = self.tool_curve
             hole_curve = curve[hole.name] if isinstance(curve, Mapping) else curve
-            tilt_deg = hole_curve.angle_from_area(blob.area_px)
-            ray = np.linalg.inv(K) @ [blob.centre_px[0], blob.centre_px[1], 1.0]
-            depth = K[0, 0] * nail.diameter_mm / blob.band_width_px
-            point = ray * depth / ray[2]
-            ray = ray / np.linalg.norm(ray)
-            major = _major_axis_xray(K, blob.centre_px, blob.major_angle_rad, ray)
-            direction = Rotation.from_rotvec(major * sign * np.radians(tilt_deg)).apply(ray)
-            hole_ambiguous = tilt_deg > SIGN_AMBIGUOUS_BELOW_DEG
+            tilt_deg = hole_curve.angle_from_area(blob.area_px, s.curve_tolerance)
+            hole_ambiguous = tilt_deg > s.sign_ambiguous_below_deg
             ambiguous |= hole_ambiguous
-            quality = {
-                "tilt_deg": tilt_deg,
-                "area_px": blob.area_px,
-                "fill": blob.fill,
-                "sign_ambiguous": float(hole_ambiguous),
-                "depth_mm": float(depth),
-            }
-            estimates.append(HoleEstimate(hole.name, Axis(point, direction), quality))
-        if refuse_ambiguous and ambiguous:
+            estimates.append(
+                _hole_estimate(hole.name, blob, tilt_deg, K, nail, self.sign, hole_ambiguous)
+            )
+        if s.refuse_ambiguous and ambiguous:
             raise RecoveryRefused("sign ambiguous: +tilt and -tilt give the same hole area")
-    except RecoveryRefused as refusal:
-        return Recovery.refused(METHOD, str(refusal))
-    return Recovery(
-        METHOD,
-        "ok",
-        tuple(estimates),
-        quality={"sign_ambiguous": float(ambiguous), "nail_width_px": band.width_px},
-    )
+        return Recovery(
+            self.method,
+            "ok",
+            tuple(estimates),
+            quality={"sign_ambiguous": float(ambiguous), "nail_width_px": band.width_px},
+        )
+
+
+def _hole_blobs(blobs: list[HoleBlob], wanted: int, min_fill: float) -> list[HoleBlob]:
+    """The design's number of elliptic blobs (the largest, in band order), or a refusal."""
+    holes = [b for b in blobs if b.fill >= min_fill]
+    if len(blobs) > len(holes) and len(holes) < wanted:
+        raise RecoveryRefused(
+            f"non-elliptic blobs: {len(blobs) - len(holes)} of {len(blobs)} fill less "
+            f"than {min_fill:.0%} of their ellipse"
+        )
+    if len(holes) < wanted:
+        raise RecoveryRefused(f"found {len(holes)} holes in the nail band, the design has {wanted}")
+    if len(holes) > wanted:  # keep the largest, in band order
+        keep = sorted(holes, key=lambda b: -b.area_px)[:wanted]
+        holes = [b for b in holes if b in keep]
+    return holes
+
+
+def _hole_estimate(
+    name: str,
+    blob: HoleBlob,
+    tilt_deg: float,
+    K: np.ndarray,
+    nail: NailDesign,
+    sign: int,
+    ambiguous: bool,
+) -> HoleEstimate:
+    """The hole's axis: the ray through the blob's centre at the nail band's depth, turned by
+    ``sign * tilt_deg`` about the back-projected major axis."""
+    ray = np.linalg.inv(K) @ [blob.centre_px[0], blob.centre_px[1], 1.0]
+    depth = K[0, 0] * nail.diameter_mm / blob.band_width_px
+    point = ray * depth / ray[2]
+    ray = ray / np.linalg.norm(ray)
+    major = _major_axis_xray(K, blob.centre_px, blob.major_angle_rad, ray)
+    direction = Rotation.from_rotvec(major * sign * np.radians(tilt_deg)).apply(ray)
+    quality = {
+        "tilt_deg": tilt_deg,
+        "area_px": blob.area_px,
+        "fill": blob.fill,
+        "sign_ambiguous": float(ambiguous),
+        "depth_mm": float(depth),
+    }
+    return HoleEstimate(name, Axis(point, direction), quality)

@@ -1,10 +1,10 @@
-"""Model-based recovery from two tracked shots (issue 5, ``--shots 2``): one pose per hole fitted
-to both views at once.
+"""Model-based recovery from two tracked shots (issue 5): one pose per hole fitted to both views
+at once.
 
 The second shot comes from another C-arm angle; its pose relative to the first,
 ``xray2_from_xray1`` (4, 4, mm), is known through the tracker (the C-arm marker tracked at both
 exposures: ``inv(tracker_from_xray2) @ tracker_from_xray1``).  Each shot is first fitted alone
-(:func:`navigation.recovery.model.recover_model`'s fits, without its refusals); each hole's joint
+(:func:`navigation.recovery.model.fit_holes`, without its refusals); each hole's joint
 fit (:func:`navigation.recovery.multiview.fit_piece_views`) then starts from both single-shot
 answers (the second mapped into ``xray1``) and keeps the lower deviance.  A tilt and its mirror
 look alike in one view but not in two, so there is no sign margin to check; a pitch of the hole
@@ -12,7 +12,7 @@ along the nail, the single shot's weak direction, is seen edge-on from the other
 
 The answer is in the first shot's ``xray`` frame.  Quality: per hole ``chi_1``, ``chi_2``,
 ``starts_deg`` (angle between the two single-shot answers) and ``moved_mm``; refusals: either
-shot's :func:`check_shot` or detection failures, a poor fit in either view (``MAX_CHI``), the
+shot's :func:`check_shot` or detection failures, a poor fit in either view (``max_chi``), the
 holes' nail axes, hole axes or spacing off as in the one-shot method.
 """
 
@@ -21,86 +21,74 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from models.nail import NailDesign
-from navigation.calibration.distortion import Distortion
 from navigation.geometry import Axis, invert
-from navigation.recovery.frontoparallel import _undistort, detect_holes
+from navigation.recovery.consistency import line_angle_deg, nail_consistency
+from navigation.recovery.detection import detect_holes
+from navigation.recovery.imaging import ImagingSetup, undistorted
 from navigation.recovery.model import (
-    BLUR_SIGMA_PX,
-    SEGMENT_HALF_MM,
-    _angle_deg,
-    _fit_all,
-    _mu_effective,
-    nail_consistency,
+    HoleFits,
+    ModelRecoverer,
+    effective_attenuation,
+    fit_holes,
+    measured_blur,
 )
 from navigation.recovery.multiview import View, fit_piece_views
 from navigation.recovery.piecefit import PieceModel
 from navigation.recovery.result import HoleEstimate, Recovery, RecoveryRefused, check_shot
 
-__all__ = ["METHOD", "recover_model_two_shots"]
-
-METHOD = "model"
+__all__ = ["recover_two_shots"]
 
 
-def _single(image, K, nail, distortion, sigma, size_px):
-    shape = getattr(image, "shape", (0, 0))
-    check_shot(image, size_px or ((shape[-1], shape[0]) if len(shape) == 2 else (0, 0)))
-    band, ellipses = detect_holes(image, K, distortion, nail)
-    values = _undistort(image, K, distortion)
-    _, _, fits, rois = _fit_all(values, K, nail, band, ellipses, {}, sigma)
-    return fits, rois
+def _single(recoverer: ModelRecoverer, image: np.ndarray, imaging: ImagingSetup) -> HoleFits:
+    """One shot's fits (the one-shot method's, without its refusals)."""
+    check_shot(image, imaging.size_px, recoverer.checks)
+    K = np.asarray(imaging.K, dtype=np.float64)
+    values = undistorted(image, K, imaging.distortion)
+    band, ellipses = detect_holes(values, K, recoverer.nail, recoverer.settings.detection)
+    sigma = measured_blur(imaging)
+    return fit_holes(values, K, recoverer.nail, band, ellipses, {}, sigma, recoverer.settings)
 
 
-def recover_model_two_shots(
+def recover_two_shots(
+    recoverer: ModelRecoverer,
     image: np.ndarray,
-    K: npt.ArrayLike,
-    nail: NailDesign,
+    imaging: ImagingSetup,
     image2: np.ndarray,
-    K2: npt.ArrayLike,
+    imaging2: ImagingSetup,
     xray2_from_xray1: npt.ArrayLike,
-    *,
-    distortion: Distortion | None = None,
-    distortion2: Distortion | None = None,
-    blur_sigma_px: float = BLUR_SIGMA_PX,
-    size_px: tuple[int, int] | None = None,
 ) -> Recovery:
     """Each distal hole's axis in the first shot's ``xray`` frame from two tracked shots.
 
     Parameters
     ----------
+    recoverer : ModelRecoverer
+        The one-shot method: its nail design (never the deformation), settings and checks.
     image, image2 : (H, W) uint16
         The two shots.
-    K, K2 : (3, 3)
-        Their intrinsics (px); the same C-arm gives the same ``K`` unless it flexes.
-    nail : NailDesign
-        The design (never the deformation).
+    imaging, imaging2 : ImagingSetup
+        Their calibration (the same C-arm gives the same one unless it flexes).
     xray2_from_xray1 : (4, 4)
         The second shot's ``xray`` frame from the first's, mm, through the tracker.
-    distortion, distortion2 : Distortion or None
-        The shots' distortion (None: undistorted).
-    blur_sigma_px, size_px
-        As :func:`navigation.recovery.model.recover_model`.
     """
-    if not isinstance(nail, NailDesign):
-        raise TypeError(f"nail: expected a NailDesign, got {type(nail).__name__}")
-    K = np.asarray(K, dtype=np.float64)
-    K2 = np.asarray(K2, dtype=np.float64)
+    nail, s = recoverer.nail, recoverer.settings
     x21 = np.asarray(xray2_from_xray1, dtype=np.float64)
     x12 = invert(x21)
     try:
-        fits1, rois1 = _single(image, K, nail, distortion, blur_sigma_px, size_px)
-        fits2, rois2 = _single(image2, K2, nail, distortion2, blur_sigma_px, size_px)
+        first = _single(recoverer, image, imaging)
+        second = _single(recoverer, image2, imaging2)
     except RecoveryRefused as refusal:
-        return Recovery.refused(METHOD, str(refusal))
-    mu = _mu_effective(nail)
+        return Recovery.refused(recoverer.method, str(refusal))
+    mu = effective_attenuation(nail)
+    sigma = measured_blur(imaging)
     estimates, worst, nail_axes = [], 0.0, []
-    for hole, f1, f2, roi1, roi2 in zip(nail.holes, fits1, fits2, rois1, rois2, strict=True):
-        piece = PieceModel(
-            nail.diameter_mm / 2, SEGMENT_HALF_MM, hole.diameter_mm / 2, mu, blur_sigma_px
-        )
+    pairs = zip(nail.holes, first.fits, second.fits, first.rois, second.rois, strict=True)
+    for hole, f1, f2, roi1, roi2 in pairs:
+        piece = PieceModel(nail.diameter_mm / 2, s.segment_half_mm, hole.diameter_mm / 2, mu, sigma)
         views = [View(roi1, np.eye(4)), View(roi2, x21)]
         starts = [f1.xray_from_hole, x12 @ f2.xray_from_hole]
-        best = min((fit_piece_views(views, s, piece) for s in starts), key=lambda f: f.cost)
+        best = min(
+            (fit_piece_views(views, st, piece, s.fit) for st in starts), key=lambda f: f.cost
+        )
         frame = best.xray1_from_hole
         point, direction = frame[:3, 3], frame[:3, 2]
         direction = direction if direction[2] >= 0 else -direction
@@ -113,14 +101,14 @@ def recover_model_two_shots(
                 {
                     "chi_1": best.chis[0],
                     "chi_2": best.chis[1],
-                    "starts_deg": _angle_deg(starts[0][:3, 2], starts[1][:3, 2]),
+                    "starts_deg": line_angle_deg(starts[0][:3, 2], starts[1][:3, 2]),
                     "moved_mm": float(np.linalg.norm(point - f1.xray_from_hole[:3, 3])),
                     "depth_mm": float(point[2]),
                 },
             )
         )
-    quality, reason = nail_consistency(nail, estimates, nail_axes, worst)
+    quality, reason = nail_consistency(nail, estimates, nail_axes, worst, s)
     quality["shots"] = 2.0
     if reason is not None:
-        return Recovery.refused(METHOD, reason, **quality)
-    return Recovery(METHOD, "ok", tuple(estimates), quality=quality)
+        return Recovery.refused(recoverer.method, reason, **quality)
+    return Recovery(recoverer.method, "ok", tuple(estimates), quality=quality)

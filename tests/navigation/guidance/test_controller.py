@@ -7,9 +7,9 @@ from scipy.spatial.transform import Rotation
 
 from models import catalogue
 from navigation.geometry import Axis, angle_between, invert, make_transform, point_to_axis_distance
-from navigation.guidance import GuidanceController, GuidanceSettings, ImagingSetup, State
+from navigation.guidance import GuidanceController, GuidanceSettings, State
 from navigation.kinematics import beam_axis, inverse_kinematics
-from navigation.recovery import HoleEstimate, Recovery
+from navigation.recovery import HoleEstimate, ImagingSetup, Recoverer, Recovery
 
 from .fakes import fake_devices
 
@@ -38,14 +38,26 @@ def _world(goal_base: Axis):
     devices = fake_devices(poses)
     imaging = ImagingSetup(np.eye(3), None, CARM_FROM_XRAY, (8, 8))
     hole = HoleEstimate("distal_1", axis_xray, {})
-
-    def recover(shot):
-        return Recovery("model", "ok", (hole,))
-
+    recoverer = _Answer(Recovery("model", "ok", (hole,)))
+    assert isinstance(recoverer, Recoverer)
     controller = GuidanceController(
-        devices, ROBOT, ROBOT_MARKER_FROM_BASE, imaging, recover, SETTINGS
+        devices, ROBOT, ROBOT_MARKER_FROM_BASE, imaging, recoverer, SETTINGS
     )
     return devices, controller
+
+
+class _Answer:
+    """A recoverer that gives one answer, whatever the shot."""
+
+    method = "model"
+
+    def __init__(self, answer: Recovery) -> None:
+        self.answer = answer
+        self.calls = 0
+
+    def recover(self, image, imaging) -> Recovery:
+        self.calls += 1
+        return self.answer
 
 
 def _run(devices, controller, cycles: int):
@@ -127,7 +139,7 @@ def test_an_unreachable_hole_is_refused_naming_the_joint_and_never_lit():
 
 def test_a_refused_recovery_refuses_guidance():
     devices, controller = _world(GOAL)
-    controller.recover = lambda shot: Recovery.refused("model", "the shot is blank: no contrast")
+    controller.recoverer = _Answer(Recovery.refused("model", "the shot is blank: no contrast"))
     _run(devices, controller, 10)
     assert controller.state is State.REFUSED
     assert "blank" in controller.reason

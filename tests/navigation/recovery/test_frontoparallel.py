@@ -11,22 +11,27 @@ import pytest
 
 from models.catalogue import load_part
 from models.materials import load_attenuation_table
+from models.recovery_settings import FrontoparallelSettings
 from models.scenario import load_scenario
 from navigation.calibration import Distortion
+from navigation.recovery import FrontoparallelRecoverer, positioning_aid, resolve_sign
 from navigation.recovery.ellipse import fit_ellipse, orthogonal_distances
-from navigation.recovery.frontoparallel import (
-    MIN_AXIS_RATIO,
-    positioning_aid,
-    recover_frontoparallel,
-    resolve_sign,
-)
 from sim.experiments.recovery import axis_errors, make_cases, true_axes_xray
 from sim.scene import build_scene
 from sim.xray.detector import expose
 from sim.xray.render import XrayRenderer
 
+from .setups import imaging
+
 K = load_part("carms", "generic_9in").intrinsics()
 NONE = Distortion()
+MIN_AXIS_RATIO = FrontoparallelSettings().min_axis_ratio
+
+
+def recover_frontoparallel(image, K, distortion, nail, size_px=(1024, 1024)):
+    setup = imaging(K)
+    setup = type(setup)(setup.K, distortion, setup.carm_marker_from_xray, size_px)
+    return FrontoparallelRecoverer(nail).recover(image, setup)
 
 
 @pytest.fixture(scope="module")

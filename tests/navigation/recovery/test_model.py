@@ -11,11 +11,19 @@ import numpy as np
 import pytest
 
 from models.catalogue import load_part
+from models.recovery_settings import ModelSettings
 from models.scenario import load_scenario
-from navigation.recovery.model import recover_model
+from navigation.recovery import ModelRecoverer
 from sim.experiments.recovery import make_cases, score_method
 
+from .setups import imaging
+
 N_CASES = 8
+
+
+def recover_model(image, K, nail, blur_px, settings=None, initial=None):
+    recoverer = ModelRecoverer(nail, settings or ModelSettings())
+    return recoverer.recover(image, imaging(K, blur_px), initial=initial)
 
 
 @pytest.fixture(scope="module")
@@ -35,9 +43,9 @@ def cases(base):
 
 
 @pytest.mark.slow
-def test_model_scores_within_ten_degrees(cases, nail):
+def test_model_scores_within_ten_degrees(cases, nail, blur_px):
     start = time.perf_counter()
-    score = score_method(lambda case: recover_model(case.image, case.K, nail), cases)
+    score = score_method(lambda case: recover_model(case.image, case.K, nail, blur_px), cases)
     per_shot = (time.perf_counter() - start) / len(cases)
     summary = score.summary()
     print("\nmodel, +-10 deg:", {k: round(v, 3) for k, v in summary.items()})
@@ -48,10 +56,10 @@ def test_model_scores_within_ten_degrees(cases, nail):
     assert summary["position_mean_mm"] < 0.5
 
 
-def test_one_shot_is_recovered_close_to_the_truth(cases, nail):
+def test_one_shot_is_recovered_close_to_the_truth(cases, nail, blur_px):
     """The default run's quick check on one case (the sweeps are slow): answered, each hole
     within 0.5 deg and 0.3 mm of the truth (it gives 0.21 / 0.32 deg, 0.06 / 0.10 mm)."""
-    score = score_method(lambda case: recover_model(case.image, case.K, nail), cases[:1])
+    score = score_method(lambda case: recover_model(case.image, case.K, nail, blur_px), cases[:1])
     assert score.refused == 0, score.reasons
     assert len(score.angle_deg) == 2
     assert score.angle_deg.max() < 0.5
@@ -68,7 +76,7 @@ def _truth_frame(axis, toward_proximal):
     return frame
 
 
-def test_a_given_start_is_fitted_to_the_likelihood_s_optimum(cases, nail):
+def test_a_given_start_is_fitted_to_the_likelihood_s_optimum(cases, nail, blur_px):
     """``initial`` (e.g. the previous shot's answer through the tracker): the truth moved by
     1 mm and 1 deg, fitted on the full shot alone, lands where the search from the detectors
     does (the shot's own optimum, 0.06 and 0.63 deg off the truth for this case)."""
@@ -86,8 +94,8 @@ def test_a_given_start_is_fitted_to_the_likelihood_s_optimum(cases, nail):
         frame[:3, :3] = turn @ frame[:3, :3]
         frame[:3, 3] += [1.0, 0.0, 0.0]
         initial[name] = frame
-    given = recover_model(case.image, case.K, nail, initial=initial)
-    searched = recover_model(case.image, case.K, nail)
+    given = recover_model(case.image, case.K, nail, blur_px, initial=initial)
+    searched = recover_model(case.image, case.K, nail, blur_px)
     assert given.ok and searched.ok, (given.reason, searched.reason)
     for a, b in zip(given.holes, searched.holes, strict=True):
         assert np.degrees(angle_between(a.axis_xray, b.axis_xray)) < 0.05
@@ -99,16 +107,14 @@ def test_a_given_start_is_fitted_to_the_likelihood_s_optimum(cases, nail):
         ray = axis.point_mm / np.linalg.norm(axis.point_mm)
         z = axis.direction / np.linalg.norm(axis.direction)
         mirrored[name] = _truth_frame(type(axis)(axis.point_mm, 2 * (z @ ray) * ray - z), proximal)
-    result = recover_model(case.image, case.K, nail, initial=mirrored)
+    result = recover_model(case.image, case.K, nail, blur_px, initial=mirrored)
     assert not result.ok and "axes disagree" in result.reason
 
 
-def test_the_answer_does_not_depend_on_the_fit_threads(cases, nail, monkeypatch):
-    import navigation.recovery.model as model
-
-    threaded = recover_model(cases[2].image, cases[2].K, nail)
-    monkeypatch.setattr(model, "FIT_THREADS", 1)
-    serial = recover_model(cases[2].image, cases[2].K, nail)
+def test_the_answer_does_not_depend_on_the_fit_threads(cases, nail, blur_px):
+    threaded = recover_model(cases[2].image, cases[2].K, nail, blur_px)
+    one_thread = dataclasses.replace(ModelSettings(), fit_threads=1)
+    serial = recover_model(cases[2].image, cases[2].K, nail, blur_px, one_thread)
     assert threaded.ok == serial.ok and threaded.reason == serial.reason
     for a, b in zip(threaded.holes, serial.holes, strict=True):
         # the same fits; only BLAS's rounding may differ with its thread count
@@ -116,34 +122,36 @@ def test_the_answer_does_not_depend_on_the_fit_threads(cases, nail, monkeypatch)
         np.testing.assert_allclose(a.axis_xray.point_mm, b.axis_xray.point_mm, atol=1e-6)
 
 
-def test_blank_shot_is_refused(cases, nail):
+def test_blank_shot_is_refused(cases, nail, blur_px):
     blank = np.full_like(cases[0].image, 30000)
-    result = recover_model(blank, cases[0].K, nail)
+    result = recover_model(blank, cases[0].K, nail, blur_px)
     assert not result.ok and "blank" in result.reason
 
 
-def test_nail_out_of_view_is_refused(base, nail):
+def test_nail_out_of_view_is_refused(base, nail, blur_px):
     carm = dataclasses.replace(base.carm, slide_mm=base.carm.slide_mm + 300.0)
     case = make_cases(1, seed=1, carm_range_deg=0.0, base=dataclasses.replace(base, carm=carm))[0]
-    result = recover_model(case.image, case.K, nail)
+    result = recover_model(case.image, case.K, nail, blur_px)
     assert not result.ok
     assert result.holes == ()
 
 
-def test_wrong_inputs(cases, nail):
+def test_wrong_inputs(cases, nail, blur_px):
     with pytest.raises(TypeError):
-        recover_model(cases[0].image, cases[0].K, "t2_femoral_11")
-    result = recover_model(cases[0].image.astype(np.float32), cases[0].K, nail)
-    assert not result.ok
+        ModelRecoverer("t2_femoral_11")
+    result = recover_model(cases[0].image.astype(np.float32), cases[0].K, nail, blur_px)
+    assert not result.ok and "uint16" in result.reason
+    unmeasured = recover_model(cases[0].image, cases[0].K, nail, None)
+    assert not unmeasured.ok and "no measured detector blur" in unmeasured.reason
 
 
-def test_every_adversarial_kind_is_refused_or_right(nail):
+def test_every_adversarial_kind_is_refused_or_right(nail, blur_px):
     """One shot of each refusal case (nail out of view, a drill or the robot over a hole, blank,
     saturated, wrong size, another nail or hole size, a blurred shot): no false positive."""
     from sim.experiments.recovery import adversarial_cases, axis_errors
 
     for case in adversarial_cases(seed=2, per_kind=1):
-        result = recover_model(case.image, case.K, nail, size_px=(1024, 1024))
+        result = recover_model(case.image, case.K, nail, blur_px)
         if not result.ok:
             assert result.reason and result.holes == ()
             continue

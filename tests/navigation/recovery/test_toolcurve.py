@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from models.catalogue import load_part
+from models.recovery_settings import ToolcurveSettings
 from navigation.recovery.result import RecoveryRefused
-from navigation.recovery.toolcurve import ToolCurve, hole_areas, recover_toolcurve
+from navigation.recovery.toolcurve import ToolCurve, ToolcurveRecoverer, hole_areas
 from sim.experiments.recovery import axis_errors
 from sim.experiments.toolcurve import (
     PROTOCOL_DEG,
@@ -17,7 +18,14 @@ from sim.experiments.toolcurve import (
     render_tilts,
 )
 
+from .setups import imaging
+
 NAIL = load_part("nails", "t2_femoral_11")
+
+
+def recover_toolcurve(image, K, curves, nail, sign=1, refuse_ambiguous=False):
+    settings = ToolcurveSettings(refuse_ambiguous=refuse_ambiguous)
+    return ToolcurveRecoverer(nail, curves, settings, sign=sign).recover(image, imaging(K))
 
 
 @pytest.fixture(scope="module")
