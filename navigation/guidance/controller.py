@@ -4,12 +4,16 @@ States (``State``)::
 
     imaging -> (shot, recovery) -> target_set -> aiming <-> aimed <-> drill_aligned
        |                                          |  ^
-       +-> reposition (the aid asks the C-arm     v  |
-       |   to turn; ``resume_imaging``)          lost (a marker missing or stale, a robot fault)
+       +-> reposition (the C-arm to turn by       v  |
+       |   ``turn_request_deg``; ``resume_imaging``) lost (a marker missing or stale, a fault)
        +-> refused (recovery or IK said no)      done (every hole drilled; ``next_hole``)
 
 Imaging averages ``bone_marker_from_carm_marker`` over a static phase, then takes one shot and
-turns the recovered axes into the bone-marker frame (:mod:`navigation.guidance.targets`).
+turns the recovered axes into the bone-marker frame (:mod:`navigation.guidance.targets`).  A
+refusal that carries the positioning aid asks for the aid's turn; with ``shots = 2`` the first
+shot asks for a second view ``second_view_deg`` away in the C-arm's angular rotation, and the
+two shots are recovered together (their relative pose through the bone marker, so the leg may
+move between them).
 Aiming averages ``robot_marker_from_bone_marker`` over a static phase (restarted when the leg or
 the robot base moves), puts the target axis into ``robot_base`` through the registration
 ``robot_marker_from_robot_base``, solves the IK and commands the robot.  The laser is on only
@@ -32,7 +36,7 @@ from navigation.geometry import Axis, invert
 from navigation.guidance.pose_window import StaticWindow
 from navigation.guidance.targets import HoleTarget, targets_from_recovery
 from navigation.kinematics import UnreachableError, beam_axis, beam_residual, inverse_kinematics
-from navigation.recovery import ImagingSetup, Recoverer, Recovery
+from navigation.recovery import ImagingSetup, PairRecoverer, Recoverer, Recovery, positioning_aid
 
 
 class State(StrEnum):
@@ -63,6 +67,12 @@ class GuidanceSettings:
     retarget_rad: float = np.radians(0.01)
     max_shots: int = 4
     probe_depth_mm: float = 600.0  # where a C-arm move is measured, along the central ray
+    shots: int = 1  # shots per recovery: 1, or 2 (two views recovered together)
+    second_view_deg: float = 15.0  # the second view's angular rotation from the first, deg
+
+    def __post_init__(self) -> None:
+        if self.shots not in (1, 2):
+            raise ValueError(f"shots must be 1 or 2, got {self.shots}")
 
     @classmethod
     def for_rate(cls, rate_hz: float, average_s: float = 2.0, **changes) -> GuidanceSettings:
@@ -110,6 +120,8 @@ class GuidanceController:
         self.robot_base_from_robot_marker = invert(robot_marker_from_robot_base)
         self.recoverer = recoverer
         self.settings = s = settings or GuidanceSettings()
+        if s.shots == 2 and not isinstance(recoverer, PairRecoverer):
+            raise ValueError(f"method {recoverer.method!r} has no two-shot recovery")
         probe_xray = np.array([0.0, 0.0, s.probe_depth_mm, 1.0])
         probe = (imaging.carm_marker_from_xray @ probe_xray)[:3]
         self._carm_window = StaticWindow(s.window_frames, s.motion_mm, s.motion_rad, probe)
@@ -120,6 +132,8 @@ class GuidanceController:
         self.targets: tuple[HoleTarget, ...] = ()
         self.hole_index = 0
         self.shots = 0
+        self.turn_request_deg: tuple[float, float] = (0.0, 0.0)  # (angular, orbital) to turn
+        self._first_view: tuple[np.ndarray, np.ndarray] | None = None  # image, bone_from_xray
         self.log = _Log()
         self._laser_on = False
         self._commanded: Axis | None = None
@@ -159,7 +173,7 @@ class GuidanceController:
         return cycle
 
     def resume_imaging(self) -> None:
-        """The C-arm was turned as the aid asked: image again."""
+        """The C-arm was turned as ``turn_request_deg`` asked: image again."""
         if self.state is State.REPOSITION:
             self._carm_window.clear()
             self._go(State.IMAGING)
@@ -195,16 +209,41 @@ class GuidanceController:
             return (np.nan, np.nan)
         shot = self._io(self.devices.imager.acquire)
         self.shots += 1
-        recovery = self.recoverer.recover(shot.image, self.imaging)
+        bone_from_xray = self._carm_window.mean() @ self.imaging.carm_marker_from_xray
+        if self.settings.shots == 2 and self._first_view is None:
+            self._first_view = (shot.image, bone_from_xray)
+            self._turn((self.settings.second_view_deg, 0.0), "second view for the two-shot fit")
+            return (np.nan, np.nan)
+        recovery = self._recover(shot.image, bone_from_xray)
         self.recoveries.append(recovery)
         if not recovery.ok:
             wants_aid = "aid_score" in recovery.quality and self.shots < self.settings.max_shots
-            self._go(State.REPOSITION if wants_aid else State.REFUSED, recovery.reason or "")
+            if wants_aid:
+                aid = positioning_aid(recovery)
+                self._turn((aid.angular_deg, aid.orbital_deg), recovery.reason or "")
+            else:
+                self._go(State.REFUSED, recovery.reason or "")
             return (np.nan, np.nan)
-        pose = self._carm_window.mean() @ self.imaging.carm_marker_from_xray
+        pose = bone_from_xray if self._first_view is None else self._first_view[1]
         self.targets = targets_from_recovery(recovery, pose)
         self._go(State.TARGET_SET)
         return (np.nan, np.nan)
+
+    def _recover(self, image: np.ndarray, bone_from_xray: np.ndarray) -> Recovery:
+        """One shot's recovery, or the two views' (answer in the first shot's ``xray``)."""
+        if self._first_view is None:
+            return self.recoverer.recover(image, self.imaging)
+        first, bone_from_xray1 = self._first_view
+        xray2_from_xray1 = invert(bone_from_xray) @ bone_from_xray1
+        assert isinstance(self.recoverer, PairRecoverer)
+        return self.recoverer.recover_pair(
+            first, self.imaging, image, self.imaging, xray2_from_xray1
+        )
+
+    def _turn(self, turn_deg: tuple[float, float], reason: str) -> None:
+        """Ask for the C-arm turned by ``turn_deg`` (angular, orbital) before the next shot."""
+        self.turn_request_deg = (float(turn_deg[0]), float(turn_deg[1]))
+        self._go(State.REPOSITION, reason)
 
     def _target_set(self) -> tuple[float, float]:
         self._laser(False)

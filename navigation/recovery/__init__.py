@@ -12,11 +12,11 @@ from navigation.recovery.frontoparallel import FrontoparallelRecoverer
 from navigation.recovery.imaging import ImagingSetup, undistorted
 from navigation.recovery.model import ModelRecoverer
 from navigation.recovery.positioning_aid import PositioningAid, positioning_aid, resolve_sign
-from navigation.recovery.recoverer import Recoverer
+from navigation.recovery.recoverer import PairRecoverer, Recoverer
 from navigation.recovery.registry import METHODS, make_recoverer, needs_tool_curve
 from navigation.recovery.result import HoleEstimate, Recovery, RecoveryRefused, check_shot
 from navigation.recovery.toolcurve import HoleBlob, ToolCurve, ToolcurveRecoverer, hole_areas
-from navigation.recovery.twoshot import recover_two_shots
+from navigation.recovery.twoshot import TwoShotRecoverer, recover_two_shots
 
 __all__ = [
     "METHODS",
@@ -26,12 +26,14 @@ __all__ = [
     "HoleEstimate",
     "ImagingSetup",
     "ModelRecoverer",
+    "PairRecoverer",
     "PositioningAid",
     "Recoverer",
     "Recovery",
     "RecoveryRefused",
     "ToolCurve",
     "ToolcurveRecoverer",
+    "TwoShotRecoverer",
     "check_shot",
     "fit_ellipse",
     "hole_areas",

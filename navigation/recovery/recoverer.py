@@ -30,6 +30,23 @@ class Recoverer(Protocol):
         ...
 
 
+@runtime_checkable
+class PairRecoverer(Recoverer, Protocol):
+    """A method that can also recover the holes from two tracked views together."""
+
+    def recover_pair(
+        self,
+        image: np.ndarray,
+        imaging: ImagingSetup,
+        image2: np.ndarray,
+        imaging2: ImagingSetup,
+        xray2_from_xray1: np.ndarray,
+    ) -> Recovery:
+        """Each hole's axis in the first shot's ``xray`` from both shots (``xray2_from_xray1``
+        (4, 4), mm: the second view's frame from the first's), or a refusal."""
+        ...
+
+
 def run_guarded(
     method: str,
     image: np.ndarray,

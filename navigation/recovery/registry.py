@@ -2,7 +2,8 @@
 
 ``make_recoverer(name, nail, settings)`` builds the method's :class:`Recoverer` from the nail
 design and the scenario's ``[recovery]`` settings; ``toolcurve`` also needs its pre-operative
-database (``tool_curve``), the state that method keeps.
+database (``tool_curve``), the state that method keeps.  ``shots=2`` asks for the method's
+two-view mode (a :class:`PairRecoverer`), which ``model`` alone has.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from navigation.recovery.frontoparallel import FrontoparallelRecoverer
 from navigation.recovery.model import ModelRecoverer
 from navigation.recovery.recoverer import Recoverer
 from navigation.recovery.toolcurve import ToolCurve, ToolcurveRecoverer
+from navigation.recovery.twoshot import TwoShotRecoverer
 
 __all__ = ["METHODS", "make_recoverer", "needs_tool_curve"]
 
@@ -28,6 +30,7 @@ class _Entry:
 
     build: Callable[[NailDesign, RecoverySettings, ToolCurves | None], Recoverer]
     needs_tool_curve: bool = False
+    pair: Callable[[Recoverer], Recoverer] | None = None  # its two-view mode, if it has one
 
 
 def _toolcurve(nail: NailDesign, s: RecoverySettings, curve: ToolCurves | None) -> Recoverer:
@@ -37,7 +40,9 @@ def _toolcurve(nail: NailDesign, s: RecoverySettings, curve: ToolCurves | None) 
 
 
 _REGISTRY: dict[str, _Entry] = {
-    "model": _Entry(lambda nail, s, _: ModelRecoverer(nail, s.model, s.shot)),
+    "model": _Entry(
+        lambda nail, s, _: ModelRecoverer(nail, s.model, s.shot), pair=TwoShotRecoverer
+    ),
     "frontoparallel": _Entry(
         lambda nail, s, _: FrontoparallelRecoverer(nail, s.frontoparallel, s.shot)
     ),
@@ -57,12 +62,24 @@ def make_recoverer(
     settings: RecoverySettings | None = None,
     *,
     tool_curve: ToolCurves | None = None,
+    shots: int = 1,
 ) -> Recoverer:
-    """The :class:`Recoverer` of ``method`` (one of :data:`METHODS`) for ``nail``.
+    """The :class:`Recoverer` of ``method`` (one of :data:`METHODS`) for ``nail``; with
+    ``shots=2`` its two-view :class:`PairRecoverer`.
 
-    Raises ``ValueError`` for an unknown method, or for ``toolcurve`` without its database.
+    Raises ``ValueError`` for an unknown method, for ``toolcurve`` without its database, or for
+    two shots with a method that has no two-view mode.
     """
-    return _entry(method).build(nail, settings or RecoverySettings(), tool_curve)
+    entry = _entry(method)
+    recoverer = entry.build(nail, settings or RecoverySettings(), tool_curve)
+    if shots == 1:
+        return recoverer
+    if shots != 2:
+        raise ValueError(f"shots must be 1 or 2, got {shots}")
+    if entry.pair is None:
+        two = [m for m, e in _REGISTRY.items() if e.pair is not None]
+        raise ValueError(f"method {method!r} has no two-shot mode (two-shot: {', '.join(two)})")
+    return entry.pair(recoverer)
 
 
 def _entry(method: str) -> _Entry:

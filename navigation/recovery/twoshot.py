@@ -18,6 +18,8 @@ holes' nail axes, hole axes or spacing off as in the one-shot method.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import numpy.typing as npt
 
@@ -36,7 +38,7 @@ from navigation.recovery.multiview import View, fit_piece_views
 from navigation.recovery.piecefit import PieceModel
 from navigation.recovery.result import HoleEstimate, Recovery, RecoveryRefused, check_shot
 
-__all__ = ["recover_two_shots"]
+__all__ = ["TwoShotRecoverer", "recover_two_shots"]
 
 
 def _single(recoverer: ModelRecoverer, image: np.ndarray, imaging: ImagingSetup) -> HoleFits:
@@ -112,3 +114,30 @@ def recover_two_shots(
     if reason is not None:
         return Recovery.refused(recoverer.method, reason, **quality)
     return Recovery(recoverer.method, "ok", tuple(estimates), quality=quality)
+
+
+@dataclass(frozen=True)
+class TwoShotRecoverer:
+    """The ``model`` method with its two-view mode: one shot as :class:`ModelRecoverer`, two
+    tracked shots through :func:`recover_two_shots`."""
+
+    one_shot: ModelRecoverer
+
+    @property
+    def method(self) -> str:
+        return self.one_shot.method
+
+    def recover(self, image: np.ndarray, imaging: ImagingSetup) -> Recovery:
+        """One shot's answer (:meth:`ModelRecoverer.recover`)."""
+        return self.one_shot.recover(image, imaging)
+
+    def recover_pair(
+        self,
+        image: np.ndarray,
+        imaging: ImagingSetup,
+        image2: np.ndarray,
+        imaging2: ImagingSetup,
+        xray2_from_xray1: np.ndarray,
+    ) -> Recovery:
+        """Both shots' answer in the first shot's ``xray`` frame."""
+        return recover_two_shots(self.one_shot, image, imaging, image2, imaging2, xray2_from_xray1)

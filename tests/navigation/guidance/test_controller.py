@@ -144,3 +144,56 @@ def test_a_refused_recovery_refuses_guidance():
     assert controller.state is State.REFUSED
     assert "blank" in controller.reason
     assert devices.imager.n_shots == 1 and not devices.robot.laser_on
+
+
+class _Pair(_Answer):
+    """A two-view recoverer: the one-shot answer is never asked for; the pair's is."""
+
+    def recover_pair(self, image, imaging, image2, imaging2, xray2_from_xray1) -> Recovery:
+        self.pair_args = (image, image2, xray2_from_xray1)
+        return self.answer
+
+    def recover(self, image, imaging) -> Recovery:
+        raise AssertionError("two-shot guidance asked for a one-shot recovery")
+
+
+def test_two_shots_ask_for_a_second_view_and_recover_both_with_their_relative_pose():
+    devices, controller = _world(GOAL)
+    pair = _Pair(controller.recoverer.answer)
+    controller = GuidanceController(
+        devices,
+        ROBOT,
+        ROBOT_MARKER_FROM_BASE,
+        controller.imaging,
+        pair,
+        GuidanceSettings(imaging_frames=5, aim_frames=5, shots=2, second_view_deg=15.0),
+    )
+    _run(devices, controller, 6)
+    assert controller.state is State.REPOSITION and controller.turn_request_deg == (15.0, 0.0)
+    assert devices.imager.n_shots == 1 and not devices.robot.laser_on
+    turn = _pose([15, 0, 0], [0, 0, 0])  # the C-arm turned about its marker's x
+    devices.tracker.poses["carm"] = TRACKER_FROM_CARM @ turn
+    controller.resume_imaging()
+    _run(devices, controller, 20)
+    assert devices.imager.n_shots == 2
+    _, _, xray2_from_xray1 = pair.pair_args
+    expected = invert(CARM_FROM_XRAY) @ invert(turn) @ CARM_FROM_XRAY
+    np.testing.assert_allclose(xray2_from_xray1, expected, atol=1e-9)
+    # the targets are in the first view's frame: the laser goes where the one-shot run aims
+    assert controller.state is State.AIMED
+    assert angle_between(beam_axis(ROBOT, devices.robot.joints), GOAL) < 1e-9
+
+
+def test_two_shots_need_a_method_with_a_two_view_mode():
+    devices, controller = _world(GOAL)
+    with pytest.raises(ValueError, match="no two-shot recovery"):
+        GuidanceController(
+            devices,
+            ROBOT,
+            ROBOT_MARKER_FROM_BASE,
+            controller.imaging,
+            controller.recoverer,
+            GuidanceSettings(shots=2),
+        )
+    with pytest.raises(ValueError, match="shots must be 1 or 2"):
+        GuidanceSettings(shots=3)
