@@ -25,8 +25,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from models.config import ConfigError
-from sim.experiments.sweep.config import SweepConfig
-from sim.experiments.sweep.overrides import leaf_hint
+from sim.sweep.config import SweepConfig
+from sim.sweep.overrides import leaf_hint
 
 TRIALS = "trials.parquet"
 MANIFEST = "sweep.json"

@@ -10,8 +10,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-from sim.experiments.sweep.config import SweepConfig
-from sim.experiments.sweep.trials import plan
+from sim.sweep.config import SweepConfig
+from sim.sweep.trials import plan
 
 
 def badness(row: dict[str, Any]) -> float:

@@ -6,11 +6,11 @@ import json
 
 import pytest
 
-from sim.experiments.sweep.config import load_sweep_config
-from sim.experiments.sweep.markdown import render
-from sim.experiments.sweep.plots import write_plots
-from sim.experiments.sweep.summary import stats, summarize
-from sim.experiments.sweep.trials import plan
+from sim.sweep.config import load_sweep_config
+from sim.sweep.markdown import render
+from sim.sweep.plots import write_plots
+from sim.sweep.summary import stats, summarize
+from sim.sweep.trials import plan
 
 
 def _hole(angle: float | None, passes: bool = True) -> dict:

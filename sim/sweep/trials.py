@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 
 from models.scenario import Scenario
-from sim.experiments.sweep.config import ERROR_SOURCES, Distribution, SweepConfig
-from sim.experiments.sweep.overrides import apply_overrides
+from sim.sweep.config import ERROR_SOURCES, Distribution, SweepConfig
+from sim.sweep.overrides import apply_overrides
 
 ALL_OFF = "all_off"
 ALL_ON = "all_on"

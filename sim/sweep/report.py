@@ -5,13 +5,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from sim.experiments.reports import to_jsonable
-from sim.experiments.sweep.config import SweepConfig
-from sim.experiments.sweep.markdown import render
-from sim.experiments.sweep.plots import write_plots
-from sim.experiments.sweep.store import TrialStore
-from sim.experiments.sweep.summary import summarize
-from sim.experiments.sweep.trials import n_trials
+from sim.reports import to_jsonable
+from sim.sweep.config import SweepConfig
+from sim.sweep.markdown import render
+from sim.sweep.plots import write_plots
+from sim.sweep.store import TrialStore
+from sim.sweep.summary import summarize
+from sim.sweep.trials import n_trials
 
 
 def write_reports(store: TrialStore, config: SweepConfig, pool_label: str = "") -> tuple[Path, ...]:

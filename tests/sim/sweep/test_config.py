@@ -8,10 +8,10 @@ import pytest
 
 from models.config import ConfigError
 from models.scenario import load_scenario
-from sim.experiments.sweep.config import ERROR_SOURCES, load_sweep_config
-from sim.experiments.sweep.overrides import apply_overrides, leaf_hint
+from sim.sweep.config import ERROR_SOURCES, load_sweep_config
+from sim.sweep.overrides import apply_overrides, leaf_hint
 
-CONFIGS = Path(__file__).parents[4] / "sim" / "experiments"
+CONFIGS = Path(__file__).parents[3] / "sim" / "experiments"
 
 
 def _load(tmp_path: Path, text: str):

@@ -18,9 +18,9 @@ import traceback
 from typing import Any
 
 from models.scenario import Scenario
-from sim.experiments.reports import to_jsonable
-from sim.experiments.sweep.store import HOLE_FIELDS, param_column, param_value
-from sim.experiments.sweep.trials import TrialSpec
+from sim.reports import to_jsonable
+from sim.sweep.store import HOLE_FIELDS, param_column, param_value
+from sim.sweep.trials import TrialSpec
 
 
 def tracker_profile(scenario: Scenario) -> str:

@@ -15,13 +15,13 @@ import pytest
 
 from models.config import ConfigError
 from sim.cli import main
-from sim.experiments.sweep.config import load_sweep_config
-from sim.experiments.sweep.runner import run_sweep
-from sim.experiments.sweep.store import TrialStore
-from sim.experiments.sweep.trials import case_params, plan
-from sim.experiments.sweep.worker import run_spec
+from sim.sweep.config import load_sweep_config
+from sim.sweep.runner import run_sweep
+from sim.sweep.store import TrialStore
+from sim.sweep.trials import case_params, plan
+from sim.sweep.worker import run_spec
 
-REPO = Path(__file__).parents[4]
+REPO = Path(__file__).parents[3]
 TIP = '[distributions]\n"surgeon.tip_error_mm" = { uniform = [-0.3, 0.3] }\n'
 
 

@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from sim.experiments.sweep.config import METRICS, SweepConfig
-from sim.experiments.sweep.store import param_column
-from sim.experiments.sweep.trials import ALL_OFF, ALL_ON, ONLY
+from sim.sweep.config import METRICS, SweepConfig
+from sim.sweep.store import param_column
+from sim.sweep.trials import ALL_OFF, ALL_ON, ONLY
 
 GROUP_KEYS = ("method", "variant", "tracker_profile")
 

@@ -18,12 +18,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from sim.experiments.sweep.config import SweepConfig
-from sim.experiments.sweep.executors import Workers
-from sim.experiments.sweep.progress import Progress
-from sim.experiments.sweep.store import TrialStore
-from sim.experiments.sweep.trials import TrialSpec, n_trials, plan
-from sim.experiments.sweep.worker import base_row, error_text, run_spec
+from sim.sweep.config import SweepConfig
+from sim.sweep.executors import Workers
+from sim.sweep.progress import Progress
+from sim.sweep.store import TrialStore
+from sim.sweep.trials import TrialSpec, n_trials, plan
+from sim.sweep.worker import base_row, error_text, run_spec
 
 MAX_RESTARTS = 3
 
@@ -87,7 +87,7 @@ def run_sweep(
             pool.close(cancel=interrupted)
     paths: tuple[Path, ...] = ()
     if write_summary:
-        from sim.experiments.sweep.report import write_reports
+        from sim.sweep.report import write_reports
 
         paths = write_reports(store, config, pool_label=_label(workers, scheduler))
     return SweepOutcome(

@@ -1,4 +1,4 @@
-from sim.experiments.sweep.worst import badness, worst_indices
+from sim.sweep.worst import badness, worst_indices
 
 
 def _row(trial, status, *errors):

@@ -14,8 +14,8 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
 
-from sim.experiments.sweep.config import METRICS, SweepConfig
-from sim.experiments.sweep.store import param_column
+from sim.sweep.config import METRICS, SweepConfig
+from sim.sweep.store import param_column
 
 LABELS = {
     "angular_error_deg": "angular error (deg)",

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 
-from sim.experiments.sweep.config import ERROR_SOURCES, load_sweep_config
-from sim.experiments.sweep.trials import (
+from sim.sweep.config import ERROR_SOURCES, load_sweep_config
+from sim.sweep.trials import (
     ALL_OFF,
     ALL_ON,
     case_params,

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from sim.experiments.sweep.config import METRICS
+from sim.sweep.config import METRICS
 
 _HEADS = {
     "angular_error_deg": "angle deg",

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from types import FrameType
 
-from sim.experiments.sweep.config import SWEEP_METHODS
+from sim.procedure.methods import METHODS
 
 
 def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -37,7 +37,7 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
         "--resume", action="store_true", help="carry on a sweep in --out, skipping written trials"
     )
     sweep.add_argument(
-        "--method", choices=SWEEP_METHODS, help="run only this method (instead of the config's)"
+        "--method", choices=METHODS, help="run only this method (instead of the config's)"
     )
     sweep.add_argument("--quiet", action="store_true", help="no progress line")
     sweep.add_argument(
@@ -54,8 +54,8 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
 def run_sweep_command(args: argparse.Namespace) -> int:
     """Run the sweep that ``args`` describe; the exit code."""
     from models.config import ConfigError
-    from sim.experiments.sweep.config import load_sweep_config
-    from sim.experiments.sweep.runner import run_sweep
+    from sim.sweep.config import load_sweep_config
+    from sim.sweep.runner import run_sweep
 
     config = load_sweep_config(args.config)
     changes: dict = {}
@@ -92,8 +92,8 @@ def run_sweep_command(args: argparse.Namespace) -> int:
         print("interrupted: rerun with --resume to carry on", file=sys.stderr)
         return 130
     if args.rerun_worst > 0:
-        from sim.experiments.sweep.store import TrialStore
-        from sim.experiments.sweep.worst import record_worst
+        from sim.sweep.store import TrialStore
+        from sim.sweep.worst import record_worst
 
         rows = TrialStore(outcome.out, config).rows()
         for path in record_worst(config, rows, args.rerun_worst, outcome.out):

@@ -39,11 +39,10 @@ from typing import Any
 from models.config import ConfigError, describe, from_mapping, load_toml, param
 from models.procedure import ErrorSources
 from models.scenario import SCENES_DIR, Scenario, load_scenario, parts
-from sim.experiments.sweep.overrides import apply_overrides, leaf_hint
+from sim.procedure.methods import METHODS
+from sim.sweep.overrides import apply_overrides, leaf_hint
 
-REPO = Path(__file__).resolve().parents[3]
-SWEEP_METHODS = ("model", "frontoparallel", "toolcurve", "oracle")
-KNOWN_METHODS = ("model", "frontoparallel", "toolcurve", "oracle")
+REPO = Path(__file__).resolve().parents[2]
 ERROR_SOURCES = tuple(f.name for f in dataclasses.fields(ErrorSources))
 METRICS = ("angular_error_deg", "entry_error_mm", "exit_error_mm")
 DISTRIBUTION_KINDS = ("normal", "uniform")
@@ -70,7 +69,7 @@ class SweepFile:
     scenario: str = param("default", doc="base scenario: a scene name or a .toml path")
     methods: tuple[str, ...] = param(
         ("model",),
-        choices=KNOWN_METHODS,
+        choices=METHODS,
         doc="recovery methods, each run on every case (not toolcurve yet: it needs a tool curve)",
     )
     trials: int = param(20, lo=1, hi=1_000_000, doc="number of cases")
@@ -236,8 +235,8 @@ def _table(value: Any, name: str) -> dict[str, Any]:
 
 
 def _check_method(method: str, key: str) -> None:
-    if method not in SWEEP_METHODS:
-        raise ConfigError(f"{key} = {method!r}: not one of {', '.join(SWEEP_METHODS)}")
+    if method not in METHODS:
+        raise ConfigError(f"{key} = {method!r}: not one of {', '.join(METHODS)}")
 
 
 def _scenario_path(name: str, here: Path) -> Path:

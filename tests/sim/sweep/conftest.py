@@ -3,10 +3,7 @@ a trial takes about a second."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
-
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pytest
 
