@@ -8,8 +8,8 @@ import numpy as np
 from hardware.interface import Clock, XrayShot
 from models.carm import XrayExposure
 from sim.scene import Scene
-from sim.xray.detector import expose
 from sim.xray.render import shared_renderer
+from sim.xray.shot import take_shot
 
 
 class SimXrayImager:
@@ -33,12 +33,10 @@ class SimXrayImager:
         """Run the compiled kernels once (no shot counted, no draw from the run's generator): the
         first call loads them, holding Python's lock for a moment, which must not happen while a
         robot's heartbeat thread has to run."""
-        integrals = self.renderer.line_integrals(self.scene.model, self.data)
-        expose(integrals, self.scene.parts.carm, self.exposure, np.random.default_rng(0))
+        self._shoot(np.random.default_rng(0))
 
     def acquire(self) -> XrayShot:
-        integrals = self.renderer.line_integrals(self.scene.model, self.data)
-        image = expose(integrals, self.scene.parts.carm, self.exposure, self.rng)
+        image = self._shoot(self.rng)
         self.n_shots += 1
         return XrayShot(
             image=image,
@@ -46,3 +44,6 @@ class SimXrayImager:
             exposure={"photons_per_pixel": float(self.exposure.photons_per_pixel)},
             source="sim",
         )
+
+    def _shoot(self, rng: np.random.Generator) -> np.ndarray:
+        return take_shot(self.scene, self.data, self.exposure, rng, renderer=self.renderer)

@@ -7,11 +7,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from models.materials import load_attenuation_table
 from models.scenario import load_scenario
 from sim.scene import build_scene
-from sim.xray.detector import expose
-from sim.xray.render import XrayRenderer
+from sim.xray.render import shared_renderer
+from sim.xray.shot import take_shot
 
 WARMUP = 3
 
@@ -32,14 +31,11 @@ def bench_drr(repeats: int = 30) -> dict:
     scene = build_scene(load_scenario())
     data = scene.make_data()
     exposure = scene.scenario.xray
-    renderer = XrayRenderer(
-        scene.parts.carm, load_attenuation_table(), distortion=exposure.distortion
-    )
+    renderer = shared_renderer(scene.parts.carm, exposure.distortion)
     rng = np.random.default_rng(0)
 
     def shot():
-        integrals = renderer.line_integrals(scene.model, data)
-        return expose(integrals, scene.parts.carm, exposure, rng)
+        return take_shot(scene, data, exposure, rng, renderer=renderer)
 
     median, times = _median_ms(shot, repeats)
     integrals_ms, _ = _median_ms(lambda: renderer.line_integrals(scene.model, data), repeats)
@@ -54,7 +50,7 @@ def bench_drr(repeats: int = 30) -> dict:
 def bench_calibration(seeds: int = 10) -> dict:
     """Seed 000's calibration on ``seeds`` seeded cases of the default scene: accuracy figures
     (mean and worst over the seeds) against the twin's truth, and the OpenCV baseline's."""
-    from sim.experiments.calibration import run_calibration
+    from sim.procedure.carm_calibration import run_calibration
 
     rows = []
     for seed in range(seeds):
@@ -121,28 +117,24 @@ def bench_recovery(shots: int = 4, repeats: int = 5) -> dict:
     deformations, no intensifier distortion): the median time per shot of the ``model`` and
     ``frontoparallel`` methods over ``shots`` shots times ``repeats`` runs each, rendering
     excluded, and how many of the shots each method answered."""
-    import dataclasses
-
     from models.catalogue import load_part
-    from navigation.recovery import recover_frontoparallel, recover_model
-    from sim.experiments.recovery import make_cases
+    from sim.cases import make_cases, no_distortion
+    from sim.procedure.methods import as_shot, recoverer_for
 
-    base = load_scenario()
-    base = dataclasses.replace(base, xray=dataclasses.replace(base.xray, distortion=False))
+    base = no_distortion(load_scenario())
     cases = make_cases(shots, seed=0, carm_range_deg=10.0, base=base)
     nail = load_part("nails", base.nail.design)
     figures: dict = {"recovery_shots": shots, "recovery_repeats": repeats}
-    methods = {
-        "model": lambda case: recover_model(case.image, case.K, nail),
-        "frontoparallel": lambda case: recover_frontoparallel(case.image, case.K, None, nail),
-    }
-    for name, recover in methods.items():
+    for name in ("model", "frontoparallel"):
+        # size_px None: the shot's own size is taken as the detector's
+        recover = recoverer_for(name, cases[0].K, nail, size_px=None)
         times, answered = [], 0
-        recover(cases[0])  # compile and warm the caches
+        recover(as_shot(cases[0].image))  # compile and warm the caches
         for case in cases:
+            shot = as_shot(case.image)
             for _ in range(repeats):
                 start = time.perf_counter()
-                result = recover(case)
+                result = recover(shot)
                 times.append(1e3 * (time.perf_counter() - start))
             answered += int(result.ok)
         figures[f"recovery_{name}_median_ms"] = float(np.median(times))

@@ -1,6 +1,6 @@
 """``distalnav bench loop``: closed-loop trials per second on one worker, and the 2-worker speed-up.
 
-Both figures come from the sweep's own local pool (``sim.experiments.sweep.executors``): spawn-
+Both figures come from the sweep's own local pool (``sim.sweep.executors``): spawn-
 started worker processes with one compute thread each, each warmed by one trial first (the
 per-process C-arm calibration, robot registration and numba loads are a set-up cost, not the
 loop's).  Then ``trials_per_worker x workers`` trials with distinct seeds are timed from the
@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from models.scenario import Scenario, load_scenario
-from sim.experiments.sweep.executors import process_pool
+from sim.sweep.executors import process_pool
 
 WARMUP_SEED = 10**6
 

@@ -18,8 +18,8 @@ from models.scenario import load_scenario
 from navigation.geometry import invert
 from navigation.tracking import MarkerPose, StereoRig, track_frame
 from sim.backends.stereo_tracker import MAX_RMS_MM, TOLERANCE_MM
+from sim.cases import true_axes_xray
 from sim.experiments import tracking
-from sim.experiments.recovery import true_axes_xray
 from sim.ir.render import IrStereoRenderer
 from sim.scene import build_scene, names
 from sim.scene.state import world_from_body

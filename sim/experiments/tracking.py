@@ -19,8 +19,8 @@ from models.scenario import load_scenario
 from navigation.geometry import apply_points, invert, rotation_angle_between
 from navigation.tracking import MarkerPose, StereoRig, detect_blobs, fit_marker_pose, track_frame
 from sim.backends.pose_noise_tracker import PoseNoiseTrackerSim
-from sim.experiments.calibration import calibration_data
 from sim.ir.render import IrStereoRenderer
+from sim.procedure.carm_calibration import calibration_data
 from sim.scene import Scene, build_scene, names
 from sim.scene.state import place_mocap, world_from_body
 from sim.scene.tracker import world_from_tracker

@@ -24,9 +24,9 @@ from sim.backends.pose_noise_tracker import PoseNoiseTrackerSim
 from sim.scene import Scene, build_scene, names
 from sim.scene.state import place_mocap, world_from_body
 from sim.scene.tracker import world_from_tracker
-from sim.xray.detector import expose
 from sim.xray.distortion import distort
-from sim.xray.render import XrayRenderer, shared_renderer, world_from_xray
+from sim.xray.render import XrayRenderer, world_from_xray
+from sim.xray.shot import take_shot
 
 OUT_OF_BEAM_M = (5.0, 5.0, 0.0)
 
@@ -84,15 +84,17 @@ def calibration_data(scene: Scene) -> mujoco.MjData:
 def render_plate_shot(
     scene: Scene,
     data: mujoco.MjData,
-    renderer: XrayRenderer,
+    renderer: XrayRenderer | None,
     world_from_plate: np.ndarray,
     exposure: XrayExposure,
     rng: np.random.Generator,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Put the plate at ``world_from_plate`` (mm) and shoot: (uint16 image, xray_from_plate)."""
+    """Put the plate at ``world_from_plate`` (mm) and shoot: (uint16 image, xray_from_plate).
+
+    ``renderer`` ``None`` takes the shared one of the C-arm and ``exposure.distortion``."""
     place_mocap(scene.model, data, names.PLATE, world_from_plate)
     mujoco.mj_forward(scene.model, data)
-    image = expose(renderer.line_integrals(scene.model, data), scene.parts.carm, exposure, rng)
+    image = take_shot(scene, data, exposure, rng, renderer=renderer)
     xray_from_plate = invert(world_from_xray(scene.model, data)) @ world_from_body(
         scene.model, data, names.PLATE
     )
@@ -110,14 +112,13 @@ def take_plate_shots(
     xray_pose = world_from_xray(model, data)
     iso = np.array(scene.scenario.carm.isocentre_mm) + [scene.scenario.carm.slide_mm, 0, 0]
     exposure = exposure or scene.scenario.xray
-    renderer = shared_renderer(scene.parts.carm, exposure.distortion)
     tracker = PoseNoiseTrackerSim(
         model, scene.parts.pose_tracker, world_from_tracker(scene.scenario.tracker), rng
     )
     markers = scene.parts.markers
     shots = []
     for i, world_from_plate in enumerate(plate_poses(xray_pose, iso, protocol, rng)):
-        image, _ = render_plate_shot(scene, data, renderer, world_from_plate, exposure, rng)
+        image, _ = render_plate_shot(scene, data, None, world_from_plate, exposure, rng)
         plate_leds = tracker.measure_leds_mm(data, "plate", protocol.tracker_frames)
         carm_leds = tracker.measure_leds_mm(data, "carm", protocol.tracker_frames)
         shots.append(

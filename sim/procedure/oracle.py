@@ -10,10 +10,11 @@ from __future__ import annotations
 from hardware.interface import XrayShot
 from navigation.geometry import Axis, invert
 from navigation.recovery import HoleEstimate, Recovery
+from sim.procedure.methods import ORACLE
 from sim.procedure.twin import Twin
 from sim.xray.render import world_from_xray
 
-METHOD = "oracle"
+METHOD = ORACLE
 
 
 def oracle_recoverer(twin: Twin):

@@ -41,7 +41,7 @@ from navigation.geometry import (
 from navigation.kinematics import beam_axis, rcm_point_mm
 from navigation.tracking import fit_marker_pose
 from sim.backends.pose_noise_tracker import PoseNoiseTrackerSim
-from sim.experiments.reports import write_json
+from sim.reports import write_json
 from sim.scene import Scene, build_scene, names
 from sim.scene.builder import INITIAL_KEY
 from sim.scene.carm import PARK_SLIDE_MM

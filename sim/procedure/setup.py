@@ -1,8 +1,10 @@
 """What a run needs before the patient: the C-arm calibration and the robot's registration.
 
-Both are done once per set-up, so a process keeps them (keyed by what they depend on) for the
-next trial of a sweep.  The registration is the hand-eye calibration of
-``sim.experiments.hand_eye`` (a temporary marker on the emitter moved through 12 poses).  With
+Both are done once per set-up, so a process keeps the last few (keyed by what they depend on,
+:data:`KEPT` of each) for the next trial of a sweep.  The calibration is seed 000's plate
+protocol (``sim.procedure.carm_calibration``); the registration is the hand-eye calibration of
+``sim.procedure.registration`` (a temporary marker on the emitter moved through 24 poses, 12 with
+the rendered rig).  With
 the ``calibration`` error source off, navigation is given the twin's exact ``K``, no distortion
 (the image chain then has none) and the true ``carm_marker_from_xray``.
 """
@@ -10,7 +12,10 @@ the ``calibration`` error source off, navigation is given the twin's exact ``K``
 from __future__ import annotations
 
 import functools
+from collections import OrderedDict
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass
+from typing import Generic, TypeVar
 
 import numpy as np
 
@@ -20,15 +25,44 @@ from navigation.calibration.hand_eye import nominal_robot_marker_from_robot_base
 from navigation.calibration.procedure import calibrate_from_plate_shots
 from navigation.geometry import invert
 from navigation.guidance import ImagingSetup
-from sim.experiments.calibration import PlateProtocol, take_plate_shots
-from sim.experiments.calibration import score as score_calibration
-from sim.experiments.hand_eye import HandEyeProtocol, run_hand_eye
+from sim.procedure.carm_calibration import PlateProtocol, take_plate_shots
+from sim.procedure.carm_calibration import score as score_calibration
+from sim.procedure.registration import HandEyeProtocol, run_hand_eye
 from sim.procedure.twin import Twin
 from sim.scene import build_scene, names
 from sim.xray.render import world_from_xray
 
-_CALIBRATIONS: dict[tuple, tuple[ImagingSetup, dict]] = {}
-_REGISTRATIONS: dict[tuple, tuple[np.ndarray, dict]] = {}
+KEPT = 8  # set-ups of each kind a process keeps (a sweep's grid rarely has more)
+V = TypeVar("V")
+
+
+class Kept(Generic[V]):
+    """The ``maxsize`` most recently used values by key: the oldest is dropped past it."""
+
+    def __init__(self, maxsize: int) -> None:
+        self.maxsize = maxsize
+        self._values: OrderedDict[Hashable, V] = OrderedDict()
+
+    def get(self, key: Hashable, compute: Callable[[], V]) -> V:
+        """The value kept for ``key``, or ``compute()``'s, then kept."""
+        if key in self._values:
+            self._values.move_to_end(key)
+            return self._values[key]
+        value = compute()
+        self._values[key] = value
+        if len(self._values) > self.maxsize:
+            self._values.popitem(last=False)
+        return value
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def clear(self) -> None:
+        self._values.clear()
+
+
+_CALIBRATIONS: Kept[tuple[ImagingSetup, dict]] = Kept(KEPT)
+_REGISTRATIONS: Kept[tuple[np.ndarray, dict]] = Kept(KEPT)
 # With the rendered rig, 12 poses: the 24-pose spiral's outer poses tilt the temporary marker so
 # far that the rig's per-pose bias grows (oracle runs: 1.03 deg, 7.0 mm with 24; 0.41, 1.6 with 12)
 STEREO_PROTOCOL = HandEyeProtocol(n_poses=12)
@@ -56,39 +90,44 @@ def calibrate(
     scenario: Scenario, protocol: PlateProtocol | None = None
 ) -> tuple[ImagingSetup, dict]:
     """Seed 000's calibration of the scenario's C-arm (kept for the process), and its scores."""
-    key = (scenario.carm, scenario.xray, scenario.tracker, scenario.plate, scenario.seed)
-    if key not in _CALIBRATIONS:
-        scene = build_scene(scenario)
-        rng = np.random.default_rng([scenario.seed, 1])
-        shots, truth = take_plate_shots(scene, protocol or PlateProtocol(), rng)
-        result = calibrate_from_plate_shots(shots, scene.parts.plate)
-        setup = ImagingSetup(
-            result.calibration.K,
-            result.calibration.distortion,
-            result.carm_marker.carm_marker_from_xray,
-            shots[0].image.shape[::-1],
-        )
-        scores = score_calibration(result, truth, scene)
-        scores["reprojection_rms_px"] = result.calibration.reprojection_rms_px
-        _CALIBRATIONS[key] = (setup, scores)
-    return _CALIBRATIONS[key]
+    protocol = protocol or PlateProtocol()
+    key = (scenario.carm, scenario.xray, scenario.tracker, scenario.plate, scenario.seed, protocol)
+    return _CALIBRATIONS.get(key, lambda: _calibrate(scenario, protocol))
+
+
+def _calibrate(scenario: Scenario, protocol: PlateProtocol) -> tuple[ImagingSetup, dict]:
+    scene = build_scene(scenario)
+    rng = np.random.default_rng([scenario.seed, 1])
+    shots, truth = take_plate_shots(scene, protocol, rng)
+    result = calibrate_from_plate_shots(shots, scene.parts.plate)
+    setup = ImagingSetup(
+        result.calibration.K,
+        result.calibration.distortion,
+        result.carm_marker.carm_marker_from_xray,
+        shots[0].image.shape[::-1],
+    )
+    scores = score_calibration(result, truth, scene)
+    scores["reprojection_rms_px"] = result.calibration.reprojection_rms_px
+    return setup, scores
 
 
 def register(scenario: Scenario) -> tuple[np.ndarray, dict]:
     """The hand-eye registration of the robot marker (kept for the process), and its scores."""
     key = (scenario.robot, scenario.tracker, scenario.seed)
-    if key not in _REGISTRATIONS:
-        protocol = STEREO_PROTOCOL if scenario.tracker.source == "stereo" else None
-        result, scores = run_hand_eye(scenario, scenario.seed, protocol)
-        _REGISTRATIONS[key] = (result.robot_marker_from_robot_base, scores)
-    return _REGISTRATIONS[key]
+    return _REGISTRATIONS.get(key, lambda: _register(scenario))
+
+
+def _register(scenario: Scenario) -> tuple[np.ndarray, dict]:
+    protocol = STEREO_PROTOCOL if scenario.tracker.source == "stereo" else None
+    result, scores = run_hand_eye(scenario, scenario.seed, protocol)
+    return result.robot_marker_from_robot_base, scores
 
 
 @functools.lru_cache(maxsize=1)
 def preoperative_tool_curve():
     """Seed 000's pre-operative database for the ``toolcurve`` method: hole areas of the nail
     design rendered at 0-20 deg, one quadratic per hole (kept for the process)."""
-    from sim.experiments.toolcurve import build_tool_curve
+    from sim.procedure.tool_curve import build_tool_curve
 
     curve, _ = build_tool_curve()
     return curve

@@ -15,19 +15,17 @@ import os
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("MUJOCO_GL", "egl")  # for ``python -m sim.procedure.tool_curve``
 
 import numpy as np
 
-from models.materials import load_attenuation_table
 from models.nail import NailDeformation
 from models.scenario import Scenario, load_scenario
 from navigation.geometry import Axis
 from navigation.recovery.toolcurve import ToolCurve, hole_areas
-from sim.experiments.recovery import true_axes_xray
+from sim.cases.truth import true_axes_xray
 from sim.scene import build_scene
-from sim.xray.detector import expose
-from sim.xray.render import XrayRenderer
+from sim.xray.shot import take_shot
 
 PROTOCOL_DEG = (0.0, 5.0, 10.0, 15.0, 20.0)
 TEST_DEG = tuple(float(a) for a in range(2, 21, 2))
@@ -60,17 +58,12 @@ def render_tilts(
     leg = base.leg if leg_position_mm is None else replace(base.leg, position_mm=leg_position_mm)
     base = replace(base, nail=nail, leg=leg)
     rng = np.random.default_rng(seed)
-    table = load_attenuation_table()
-    renderer, shots = None, []
+    shots = []
     for angle in angles_deg:
         scenario = replace(base, carm=replace(base.carm, orbital_deg=float(angle)))
         scene = build_scene(scenario)
         data = scene.make_data()
-        if renderer is None:
-            renderer = XrayRenderer(scene.parts.carm, table, distortion=scenario.xray.distortion)
-        image = expose(
-            renderer.line_integrals(scene.model, data), scene.parts.carm, scenario.xray, rng
-        )
+        image = take_shot(scene, data, scenario.xray, rng)
         K = scene.parts.carm.intrinsics()
         shots.append(TiltShot(image, K, float(angle), true_axes_xray(scene, data)))
     return shots

@@ -19,13 +19,12 @@ from models.scenario import Scenario
 from navigation.calibration.hand_eye import HandEyeError
 from navigation.calibration.procedure import CalibrationError
 from navigation.geometry import Axis
-from navigation.guidance import GuidanceController, GuidanceSettings, State, make_recoverer
+from navigation.guidance import GuidanceController, GuidanceSettings, State
 from navigation.recovery import Recovery, positioning_aid
 from navigation.recovery.model import warm_up as warm_recovery
-from sim.procedure.oracle import METHOD as ORACLE
-from sim.procedure.oracle import oracle_recoverer
+from sim.procedure.methods import recoverer_for
 from sim.procedure.scoring import HoleScore, score_hole
-from sim.procedure.setup import RunSetup, preoperative_tool_curve, prepare
+from sim.procedure.setup import RunSetup, prepare
 from sim.procedure.surgeon import Drilled, SimSurgeon
 from sim.procedure.twin import Twin
 from sim.xray.render import world_from_xray
@@ -111,12 +110,7 @@ def run_trial(
     shot_poses: list[np.ndarray] = []
     recovery_ms: list[float] = []
     nail = twin.scene.parts.nail
-    if method == ORACLE:
-        recover = oracle_recoverer(twin)
-    else:
-        if method == "toolcurve" and tool_curve is None:
-            tool_curve = preoperative_tool_curve()
-        recover = make_recoverer(method, setup.imaging, nail, tool_curve=tool_curve)
+    recover = recoverer_for(method, setup.imaging, nail, tool_curve=tool_curve, twin=twin)
     controller = GuidanceController(
         twin.devices,
         twin.scene.parts.robot,

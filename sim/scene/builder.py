@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from models.scenario import Scenario, ScenarioParts, parts
+from models.scenario import Scenario, ScenarioParts
+from models.scenario import parts as load_parts
 from sim.scene import names
 from sim.scene.carm import add_carm
 from sim.scene.leg import add_leg
@@ -51,9 +52,14 @@ class Scene:
         return self.spec.to_xml()
 
 
-def build_scene(scenario: Scenario) -> Scene:
-    """Assemble and compile the scene of ``scenario``."""
-    p = parts(scenario)
+def build_scene(scenario: Scenario, parts: ScenarioParts | None = None) -> Scene:
+    """Assemble and compile the scene of ``scenario``.
+
+    ``parts`` are its catalogue parts, loaded by :func:`models.scenario.parts` when not given; a
+    caller passes others to image a scene the scenario does not name (e.g. another nail:
+    ``replace(parts(scenario), nail=other)``).
+    """
+    p = load_parts(scenario) if parts is None else parts
     spec = _new_spec(scenario.name)
     _add_room(spec)
     add_leg(

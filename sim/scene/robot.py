@@ -6,7 +6,7 @@ centre and the arc hinge about the tilted +z through it; the ``robot/laser`` sit
 The robot marker sits on the base at its true mounting: the nominal pose (origin at the model's
 ``marker_in_base_mm``, axes parallel to ``robot_base``, LEDs facing up) moved by the scenario's
 mounting error (``marker_mount_offset_mm``, ``marker_mount_rotvec_deg``), which robot registration
-(``sim.experiments.hand_eye``) has to recover.  `add_ee_marker` adds, only when asked, the
+(``sim.procedure.registration``) has to recover.  `add_ee_marker` adds, only when asked, the
 temporary end-effector marker of that registration on the emitter.
 """
 

@@ -80,3 +80,17 @@ def test_every_element_has_a_unique_name(scene):
             found = found[1:]  # the world body is MuJoCo's own
         assert all(found), f"an unnamed {kind}"
         assert len(set(found)) == len(found), f"duplicate {kind} names"
+
+
+def test_a_scene_takes_the_parts_it_is_given():
+    """Another nail than the scenario's design, passed in (the adversarial ``other_nail``)."""
+    from dataclasses import replace
+
+    from models.scenario import parts
+
+    scenario = load_scenario()
+    default = parts(scenario)
+    thin = replace(default.nail, diameter_mm=9.0)
+    scene = build_scene(scenario, replace(default, nail=thin))
+    assert scene.parts.nail is thin and build_scene(scenario).parts.nail == default.nail
+    assert scene.model.nbody == build_scene(scenario).model.nbody

@@ -1,9 +1,5 @@
 """``distalnav bench recovery``: the figures it writes."""
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 from sim.experiments.bench import BENCHES, bench_recovery
 
 

@@ -5,9 +5,6 @@ docs/results.md quotes.
 """
 
 import json
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pytest
 

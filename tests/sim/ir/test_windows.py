@@ -3,10 +3,6 @@ cost, and LED discs whose centroids sit on the projected LED centres."""
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 import copy
 
 import cv2

@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco
 import numpy as np
@@ -15,7 +12,7 @@ import pytest
 from models.scenario import load_scenario
 from navigation.calibration.hand_eye import nominal_robot_marker_from_robot_base
 from navigation.geometry import invert, rotation_angle_between
-from sim.experiments.hand_eye import (
+from sim.procedure.registration import (
     PLATE_AWAY_M,
     HandEyeProtocol,
     hand_eye_scene,

@@ -1,0 +1,37 @@
+"""What a case draws: the nail's deformation (Krettek) and the C-arm's rotation off lateral.
+
+The deformation follows the documented distributions (Krettek: lateral -4.5 +- 3.5 mm, dorsal
+-7.8 +- 5.8 mm, torsion 0.3 +- 0.7 deg; docs/models.md §2); the C-arm's angular and orbital
+rotations are uniform within +-``carm_range_deg`` of true lateral.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from models.nail import NailDeformation
+from models.scenario import Scenario, load_scenario
+
+KRETTEK = {"lateral_mm": (-4.5, 3.5), "dorsal_mm": (-7.8, 5.8), "torsion_deg": (0.3, 0.7)}
+
+
+def draw_deformation(rng: np.random.Generator) -> NailDeformation:
+    """A deformation drawn from Krettek's means and standard deviations."""
+    values = {key: rng.normal(mean, sd) for key, (mean, sd) in KRETTEK.items()}
+    return NailDeformation(**values)
+
+
+def case_scenario(base: Scenario, rng: np.random.Generator, carm_range_deg: float) -> Scenario:
+    """The base scenario with a drawn deformation and C-arm rotation."""
+    angular, orbital = rng.uniform(-carm_range_deg, carm_range_deg, 2)
+    nail = replace(base.nail, deformation=draw_deformation(rng))
+    carm = replace(base.carm, angular_deg=float(angular), orbital_deg=float(orbital))
+    return replace(base, nail=nail, carm=carm)
+
+
+def no_distortion(base: Scenario | None) -> Scenario:
+    """``base`` (default: the default scenario) without the intensifier's distortion."""
+    base = base or load_scenario()
+    return replace(base, xray=replace(base.xray, distortion=False))
