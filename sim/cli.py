@@ -1,4 +1,4 @@
-"""The ``distalnav`` command line (see DESIGN.md, "Command-line contract")."""
+"""The ``distalnav`` command line (see docs/design.md, "Command-line contract")."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede im
 
 from models.config import ConfigError
 from models.scenario import load_scenario
+from sim.procedure.methods import METHODS
 
 BENCH_NAMES = ("drr", "tracking", "calibration", "recovery", "loop")
-METHODS = ("model", "frontoparallel", "toolcurve", "oracle")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -79,9 +79,11 @@ def _parser() -> argparse.ArgumentParser:
     results.add_argument("--doc", type=Path, default=Path("docs/results.md"), help="the page")
     results.set_defaults(func=_results)
 
-    from sim.experiments.sweep.cli import add_sweep_parser
+    from sim.experiments.cli import add_experiment_parser
+    from sim.sweep.cli import add_sweep_parser
 
     add_sweep_parser(sub)
+    add_experiment_parser(sub)
 
     bench = sub.add_parser("bench", help="timing benchmarks (medians), optionally as JSON")
     bench.add_argument("which", nargs="?", default="all", choices=[*BENCH_NAMES, "all"])
@@ -106,8 +108,8 @@ def _scene(args: argparse.Namespace) -> int:
 
 def _calibrate(args: argparse.Namespace) -> int:
     from navigation.calibration.procedure import CalibrationError
-    from sim.experiments.calibration import run_calibration
-    from sim.experiments.reports import calibration_report, write_json
+    from sim.procedure.carm_calibration import run_calibration
+    from sim.reports import calibration_report, write_json
 
     try:
         result, scores = run_calibration(load_scenario(args.scenario))
@@ -127,9 +129,9 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from hardware.interface import DeviceError
-    from sim.experiments.reports import write_json
     from sim.procedure.summary import hole_table
     from sim.procedure.trial import run_trial
+    from sim.reports import write_json
 
     robot_url = None
     if args.robot.startswith("serial:"):
@@ -157,7 +159,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _register(args: argparse.Namespace) -> int:
-    from sim.experiments.hand_eye import register_robot
+    from sim.procedure.registration import register_robot
 
     report = register_robot(load_scenario(args.scenario), seed=args.seed, out=args.out)
     for key, value in report.items():
@@ -177,7 +179,7 @@ def _results(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from sim.experiments.bench import BENCHES
     from sim.experiments.bench_loop import bench_loop
-    from sim.experiments.reports import write_json
+    from sim.reports import write_json
 
     benches = {**BENCHES, "loop": bench_loop}
     names = BENCH_NAMES if args.which == "all" else (args.which,)
