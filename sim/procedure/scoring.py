@@ -1,4 +1,4 @@
-"""Scoring a guided hole against the twin's truth (DESIGN.md, ``report.json``).
+"""Scoring a guided hole against the twin's truth (docs/design.md, ``report.json``).
 
 - angular error: between the guided laser beam and the true hole axis;
 - entry and exit errors: where the beam crosses the planes perpendicular to the true axis at its
