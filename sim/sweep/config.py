@@ -70,7 +70,7 @@ class SweepFile:
     methods: tuple[str, ...] = param(
         ("model",),
         choices=METHODS,
-        doc="recovery methods, each run on every case (not toolcurve yet: it needs a tool curve)",
+        doc="recovery methods, each run on every case (toolcurve: with its pre-operative curve)",
     )
     trials: int = param(20, lo=1, hi=1_000_000, doc="number of cases")
     seed: int = param(0, lo=0, hi=2**63 - 1, doc="root seed of the per-trial seeds")
