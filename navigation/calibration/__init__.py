@@ -5,6 +5,7 @@ and their detected pixel centres. The camera is an OpenCV pinhole in the ``xray`
 source at the origin, +z toward the detector, see docs/conventions.md) with the image-intensifier
 distortion of `Distortion`. Millimetres, radians and pixels throughout.
 
+- `blur`: the image chain's Gaussian blur, measured from the beads' edge profiles.
 - `distortion`: the radial / spiral (S) / decentering distortion model and its inverse.
 - `dlt`: Hartley-normalised direct linear transform (eqs. 3-4) and ``P = K [R | t]`` decomposition.
 - `refine`: Levenberg-Marquardt refinement of intrinsics, distortion and ``xray_from_tracker``.
@@ -12,6 +13,7 @@ distortion of `Distortion`. Millimetres, radians and pixels throughout.
 """
 
 from navigation.calibration.beads import BeadDetections, detect_beads
+from navigation.calibration.blur import BeadBlur, BlurEstimate, measure_blur
 from navigation.calibration.correspondence import PlateMatch, match_plate
 from navigation.calibration.distortion import Distortion, undistortion_maps
 from navigation.calibration.dlt import decompose_projection, dlt_projection
@@ -23,7 +25,9 @@ from navigation.calibration.extrinsics import (
 from navigation.calibration.refine import CarmCalibration, calibrate_carm, project
 
 __all__ = [
+    "BeadBlur",
     "BeadDetections",
+    "BlurEstimate",
     "CarmCalibration",
     "CarmMarkerCalibration",
     "Distortion",
@@ -34,6 +38,7 @@ __all__ = [
     "detect_beads",
     "dlt_projection",
     "match_plate",
+    "measure_blur",
     "project",
     "tracker_from_xray_at_shot",
     "undistortion_maps",

@@ -10,13 +10,14 @@ reason; too few points in all is a refusal, never a silent bad calibration.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
 from models.calibration_plate import CalibrationPlate
 from navigation.calibration.beads import detect_beads
+from navigation.calibration.blur import BlurEstimate, measure_blur
 from navigation.calibration.correspondence import match_plate
 from navigation.calibration.distortion import undistortion_maps
 from navigation.calibration.extrinsics import CarmMarkerCalibration, carm_marker_from_xray
@@ -30,6 +31,10 @@ REFINEMENTS = 1
 # An image intensifier's distortion is radial (pincushion) and spiral (S); decentering terms would
 # only trade off against the principal point.
 FIXED_DISTORTION = ("p1", "p2")
+# The blur from the beads' edge profiles (`measure_blur`): a few beads a shot (10-30 ms each)
+# agree to ~0.005 px; fewer than MIN_BLUR_BEADS measured in all is a refusal.
+BLUR_BEADS_PER_SHOT = 4
+MIN_BLUR_BEADS = 8
 
 
 class CalibrationError(ValueError):
@@ -57,14 +62,23 @@ class PoseReport:
 
 @dataclass(frozen=True)
 class CarmCalibrationResult:
+    """The calibration, eq. 5's marker calibration, what each pose gave, the beads rejected as
+    outliers, and the image chain's blur measured from the beads (`measure_blur`)."""
+
     calibration: CarmCalibration
     carm_marker: CarmMarkerCalibration
     poses: tuple[PoseReport, ...]
     n_rejected: int = 0
+    blur: BlurEstimate = field(kw_only=True)
 
     @property
     def n_points(self) -> int:
         return self.calibration.n_points
+
+    @property
+    def blur_sigma_px(self) -> float:
+        """The measured Gaussian blur sigma, px (`BlurEstimate.sigma_px`)."""
+        return self.blur.sigma_px
 
 
 def beads_in_tracker(shot: PlateShot, plate: CalibrationPlate, bead_index: np.ndarray):
@@ -86,15 +100,19 @@ def calibrate_from_plate_shots(
     estimated distortion removed, where a bead's image is symmetric again, maps the centres back
     through the estimated distortion and calibrates once more: centroids of distorted blobs are
     biased outward by a few hundredths of a pixel, enough to bias the source's depth.
+
+    The blur is measured on the raw shots with the first detections (an undistorted image is an
+    interpolated one, blurred by the interpolation); a calibration whose blur cannot be measured
+    is refused with the reason.
     """
     images = [shot.image for shot in shots]
-    correspondences = _correspondences(shots, images, plate, min_points)
+    *correspondences, raw_detections = _correspondences(shots, images, plate, min_points)
     calibration, inliers = _fit_with_outlier_rejection(*correspondences[:2])
     for _ in range(refinements):
         cal = calibration
         maps = undistortion_maps(cal.K, cal.distortion, images[0].shape[::-1])
         undistorted = [_remap(image, maps) for image in images]
-        correspondences = _correspondences(shots, undistorted, plate, min_points)
+        correspondences = _correspondences(shots, undistorted, plate, min_points)[:4]
         points, ideal_px, owners, skipped = correspondences
         pixels = _redistort(ideal_px, cal.K, cal.distortion)
         calibration, inliers = _fit_with_outlier_rejection(points, pixels)
@@ -103,6 +121,7 @@ def calibrate_from_plate_shots(
         raise CalibrationError(
             f"reprojection RMS {calibration.reprojection_rms_px:.2f} px exceeds {MAX_RMS_PX} px"
         )
+    blur = _blur(images, raw_detections)
     owners = owners[inliers]
     markers = np.array([shots[i].tracker_from_carm_marker for i in sorted(set(owners))])
     return CarmCalibrationResult(
@@ -110,18 +129,37 @@ def calibrate_from_plate_shots(
         carm_marker=carm_marker_from_xray(markers, calibration.tracker_from_xray),
         poses=_pose_reports(len(shots), owners, calibration, skipped),
         n_rejected=int(np.count_nonzero(~inliers)),
+        blur=blur,
     )
 
 
+def _blur(images, detections) -> BlurEstimate:
+    """The blur from the shots whose beads were matched to the plate, or a refusal."""
+    used = [i for i, found in enumerate(detections) if found is not None]
+    try:
+        return measure_blur(
+            [images[i] for i in used],
+            [detections[i] for i in used],
+            max_beads_per_image=BLUR_BEADS_PER_SHOT,
+            min_beads=MIN_BLUR_BEADS,
+        )
+    except ValueError as exc:
+        raise CalibrationError(f"the blur cannot be measured: {exc}") from exc
+
+
 def _correspondences(shots, images, plate: CalibrationPlate, min_points: int):
-    """Bead centres in the tracker frame, their pixels, the pose each came from, skipped poses."""
+    """Bead centres in the tracker frame, their pixels, the pose each came from, skipped poses,
+    and each shot's detections (None for a skipped one)."""
     points, pixels, owners, skipped = [], [], [], {}
+    detections = [None] * len(shots)
     for i, (shot, image) in enumerate(zip(shots, images, strict=True)):
         try:
-            match = match_plate(detect_beads(image), plate)
+            found = detect_beads(image)
+            match = match_plate(found, plate)
         except ValueError as exc:
             skipped[i] = str(exc)
             continue
+        detections[i] = found
         points.append(beads_in_tracker(shot, plate, match.bead_index))
         pixels.append(match.centres_px)
         owners.append(np.full(len(match.bead_index), i))
@@ -132,7 +170,8 @@ def _correspondences(shots, images, plate: CalibrationPlate, min_points: int):
             f"too few beads: {n_found} in {len(points)} of {len(shots)} poses, need {min_points}"
             + (f" ({reasons})" if reasons else "")
         )
-    return np.concatenate(points), np.concatenate(pixels), np.concatenate(owners), skipped
+    stacked = np.concatenate(points), np.concatenate(pixels), np.concatenate(owners)
+    return *stacked, skipped, detections
 
 
 def _remap(image: np.ndarray, maps) -> np.ndarray:
