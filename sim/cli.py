@@ -55,6 +55,13 @@ def _parser() -> argparse.ArgumentParser:
         default="model",
         help="hole-axis recovery ('oracle': the twin's truth, to isolate guidance error)",
     )
+    run.add_argument(
+        "--shots",
+        type=int,
+        choices=(1, 2),
+        default=1,
+        help="views recovered together: 1, or 2 (the model method's two-shot fit; default 1)",
+    )
     run.add_argument("--rerun", action="store_true", help="also write DIR/run.rrd")
     run.add_argument("--robot", default="sim", help="sim | serial:URL")
     run.add_argument("--tracker", default="sim", help="sim | camera:INDEX")
@@ -143,7 +150,12 @@ def _run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, **overrides)
     try:
         result = run_trial(
-            scenario, args.method, robot_url=robot_url, tracker=args.tracker, carm=args.carm
+            scenario,
+            args.method,
+            robot_url=robot_url,
+            tracker=args.tracker,
+            carm=args.carm,
+            shots=args.shots,
         )
     except (ValueError, DeviceError, ImportError) as exc:
         print(f"distalnav run: {exc}", file=sys.stderr)

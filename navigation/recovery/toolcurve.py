@@ -1,7 +1,7 @@
 """Seed 000's "tool curve" method (§IV.A, §VI.B): the tilt of a hole from its projected area.
 
 Pre-operatively the nail design is imaged with the hole axis tilted by known angles away from the
-ray and the projected hole area is measured (``sim/experiments/toolcurve.py``); a quadratic
+ray and the projected hole area is measured (``sim/procedure/tool_curve.py``); a quadratic
 ``area = a + b*angle + c*angle^2`` is fitted: the *tool curve*.  Intra-operatively
 :func:`hole_areas` segments the bright holes inside the dark nail band, and the curve is read
 backwards: area -> tilt magnitude.

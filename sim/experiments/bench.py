@@ -119,22 +119,22 @@ def bench_recovery(shots: int = 4, repeats: int = 5) -> dict:
     excluded, and how many of the shots each method answered."""
     from models.catalogue import load_part
     from sim.cases import make_cases, no_distortion
-    from sim.procedure.methods import as_shot, recoverer_for
+    from sim.procedure.methods import case_imaging, recoverer_for
+    from sim.procedure.setup import measured_blur_px
 
     base = no_distortion(load_scenario())
     cases = make_cases(shots, seed=0, carm_range_deg=10.0, base=base)
     nail = load_part("nails", base.nail.design)
+    imaging = case_imaging(cases[0].K, measured_blur_px(base))
     figures: dict = {"recovery_shots": shots, "recovery_repeats": repeats}
     for name in ("model", "frontoparallel"):
-        # size_px None: the shot's own size is taken as the detector's
-        recover = recoverer_for(name, cases[0].K, nail, size_px=None)
+        recoverer = recoverer_for(name, nail, settings=base.recovery)
         times, answered = [], 0
-        recover(as_shot(cases[0].image))  # compile and warm the caches
+        recoverer.recover(cases[0].image, imaging)  # compile and warm the caches
         for case in cases:
-            shot = as_shot(case.image)
             for _ in range(repeats):
                 start = time.perf_counter()
-                result = recover(shot)
+                result = recoverer.recover(case.image, imaging)
                 times.append(1e3 * (time.perf_counter() - start))
             answered += int(result.ok)
         figures[f"recovery_{name}_median_ms"] = float(np.median(times))

@@ -13,11 +13,8 @@ import numpy as np
 
 from models.catalogue import load_part
 from models.scenario import Scenario, parts
-from sim.cases import (  # re-exported for tests/navigation until they import sim.cases
-    ADVERSARIAL_KINDS,
-    AdversarialCase,
+from sim.cases import (
     MethodScore,
-    RecoveryCase,
     TwoShotCase,
     adversarial_cases,
     axis_errors,
@@ -25,34 +22,21 @@ from sim.cases import (  # re-exported for tests/navigation until they import si
     make_two_shot_cases,
     no_distortion,
     score_method,
-    true_axes_xray,
 )
-from sim.procedure.methods import as_shot, recoverer_for, two_shot_recoverer
+from sim.procedure.methods import case_imaging, recoverer_for
+from sim.procedure.setup import measured_blur_px
 
-__all__ = [
-    "ADVERSARIAL_KINDS",
-    "AdversarialCase",
-    "RecoveryCase",
-    "TwoShotCase",
-    "adversarial_cases",
-    "axis_errors",
-    "make_cases",
-    "make_two_shot_cases",
-    "run_adversarial",
-    "run_recovery_sweep",
-    "run_two_shot_sweep",
-    "score_method",
-    "true_axes_xray",
-]
+__all__ = ["run_adversarial", "run_recovery_sweep", "run_two_shot_sweep"]
 
 
-def _case_recoverer(method: str, base: Scenario):
-    """``recover(case) -> Recovery`` of ``method`` for the cases of ``base``: its nail design
-    and its C-arm's exact ``K`` (every case's)."""
-    recover = recoverer_for(
-        method, parts(base).carm.intrinsics(), load_part("nails", base.nail.design)
-    )
-    return lambda case: recover(as_shot(case.image))
+def _case_recoverer(method: str, base: Scenario, shots: int = 1):
+    """``method``'s recoverer for the cases of ``base`` (its nail design and recovery settings)
+    and their imaging set-up: the C-arm's exact ``K`` (every case's) and the blur the C-arm's
+    calibration measures on the same image chain."""
+    nail = load_part("nails", base.nail.design)
+    recoverer = recoverer_for(method, nail, settings=base.recovery, shots=shots)
+    imaging = case_imaging(parts(base).carm.intrinsics(), measured_blur_px(base))
+    return recoverer, imaging
 
 
 def _totals(scores: list[MethodScore], n: int) -> MethodScore:
@@ -81,12 +65,12 @@ def run_recovery_sweep(
     memory.
     """
     base = no_distortion(base)
-    recover = _case_recoverer(method, base)
+    recoverer, imaging = _case_recoverer(method, base)
     scores, reasons, seconds = [], [], 0.0
     for k, start in enumerate(range(0, n, batch)):
         cases = make_cases(min(batch, n - start), seed + k, carm_range_deg, base)
         t0 = time.perf_counter()
-        score = score_method(recover, cases)
+        score = score_method(lambda case: recoverer.recover(case.image, imaging), cases)
         seconds += time.perf_counter() - t0
         scores.append(score)
         reasons.extend(score.reasons)
@@ -103,12 +87,12 @@ def run_adversarial(method: str = "model", seed: int = 0, per_kind: int = 6) -> 
     were refused and how many answers were false positives (an answer where there is no truth,
     or an axis past 1 deg or 1 mm)."""
     base = no_distortion(None)
-    recover = _case_recoverer(method, base)
+    recoverer, imaging = _case_recoverer(method, base)
     rows: dict[str, dict] = {}
     for case in adversarial_cases(seed, per_kind, base):
         row = rows.setdefault(case.kind, {"shots": 0, "refused": 0, "false_positives": 0})
         row["shots"] += 1
-        result = recover(case)
+        result = recoverer.recover(case.image, imaging)
         if not result.ok:
             row["refused"] += 1
             continue
@@ -130,16 +114,16 @@ def run_two_shot_sweep(
     base: Scenario | None = None,
 ) -> dict:
     """:func:`~sim.cases.make_two_shot_cases` through the two-shot ``model`` method
-    (:func:`~sim.procedure.methods.two_shot_recoverer`), scored per hole against the truth in
+    (its :class:`~navigation.recovery.PairRecoverer`), scored per hole against the truth in
     the first shot's frame (the :meth:`MethodScore.summary` figures; ``shots`` is 2, the shots
     of a case)."""
     base = no_distortion(base)
-    two_shots = two_shot_recoverer(
-        parts(base).carm.intrinsics(), load_part("nails", base.nail.design)
-    )
+    pair_recoverer, imaging = _case_recoverer("model", base, shots=2)
 
     def recover(pair: TwoShotCase):
-        return two_shots(as_shot(pair.first.image), as_shot(pair.image2), pair.xray2_from_xray1)
+        return pair_recoverer.recover_pair(
+            pair.first.image, imaging, pair.image2, imaging, pair.xray2_from_xray1
+        )
 
     scores, reasons, seconds = [], [], 0.0
     for k, start in enumerate(range(0, n, batch)):

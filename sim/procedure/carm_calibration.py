@@ -24,6 +24,7 @@ from sim.backends.pose_noise_tracker import PoseNoiseTrackerSim
 from sim.scene import Scene, build_scene, names
 from sim.scene.state import place_mocap, world_from_body
 from sim.scene.tracker import world_from_tracker
+from sim.xray.detector import blur_sigma_px
 from sim.xray.distortion import distort
 from sim.xray.render import XrayRenderer, world_from_xray
 from sim.xray.shot import take_shot
@@ -140,6 +141,7 @@ def take_plate_shots(
             world_from_body(scene.model, data, names.marker_body("carm"))
         )
         @ xray_pose,
+        "blur_sigma_px": blur_sigma_px(scene.parts.carm, exposure),
     }
     return shots, truth
 
@@ -159,6 +161,7 @@ def score(result, truth: dict, scene: Scene) -> dict:
             np.degrees(rotation_angle_between(estimated, truth["carm_marker_from_xray"]))
         ),
         "isocentre_grid_error_px": _grid_error(result, truth, scene),
+        "blur_error_px": float(result.blur_sigma_px - truth["blur_sigma_px"]),
     }
 
 

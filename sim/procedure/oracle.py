@@ -7,25 +7,30 @@ error budget (the recovery's share is a run's error minus the oracle run's).  It
 
 from __future__ import annotations
 
-from hardware.interface import XrayShot
+import numpy as np
+
 from navigation.geometry import Axis, invert
-from navigation.recovery import HoleEstimate, Recovery
-from sim.procedure.methods import ORACLE
+from navigation.recovery import HoleEstimate, ImagingSetup, Recovery
 from sim.procedure.twin import Twin
 from sim.xray.render import world_from_xray
 
-METHOD = ORACLE
+METHOD = "oracle"
 
 
-def oracle_recoverer(twin: Twin):
-    """A recoverer reading the truth of ``twin`` at the moment of each shot."""
+class OracleRecoverer:
+    """A recoverer reading the truth of ``twin`` at the moment of each shot (the image and the
+    calibration are not looked at)."""
 
-    def recover(shot: XrayShot) -> Recovery:
+    method = METHOD
+
+    def __init__(self, twin: Twin) -> None:
+        self.twin = twin
+
+    def recover(self, image: np.ndarray, imaging: ImagingSetup) -> Recovery:
+        twin = self.twin
         xray_from_world = invert(world_from_xray(twin.model, twin.data))
         holes = tuple(
             HoleEstimate(name, Axis(centre, direction).transformed(xray_from_world), {})
             for name, (centre, direction) in twin.hole_axes_world().items()
         )
-        return Recovery(METHOD, "ok", holes)
-
-    return recover
+        return Recovery(self.method, "ok", holes)

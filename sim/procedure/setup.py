@@ -6,7 +6,7 @@ protocol (``sim.procedure.carm_calibration``); the registration is the hand-eye 
 ``sim.procedure.registration`` (a temporary marker on the emitter moved through 24 poses, 12 with
 the rendered rig).  With
 the ``calibration`` error source off, navigation is given the twin's exact ``K``, no distortion
-(the image chain then has none) and the true ``carm_marker_from_xray``.
+(the image chain then has none), the true ``carm_marker_from_xray`` and the twin's own blur.
 """
 
 from __future__ import annotations
@@ -24,12 +24,13 @@ from navigation.calibration.distortion import Distortion
 from navigation.calibration.hand_eye import nominal_robot_marker_from_robot_base
 from navigation.calibration.procedure import calibrate_from_plate_shots
 from navigation.geometry import invert
-from navigation.guidance import ImagingSetup
+from navigation.recovery import ImagingSetup
 from sim.procedure.carm_calibration import PlateProtocol, take_plate_shots
 from sim.procedure.carm_calibration import score as score_calibration
 from sim.procedure.registration import HandEyeProtocol, run_hand_eye
 from sim.procedure.twin import Twin
 from sim.scene import build_scene, names
+from sim.xray.detector import blur_sigma_px
 from sim.xray.render import world_from_xray
 
 KEPT = 8  # set-ups of each kind a process keeps (a sweep's grid rarely has more)
@@ -83,7 +84,8 @@ def true_imaging(twin: Twin) -> ImagingSetup:
         twin.model, twin.data
     )
     size = (carm.image_size_px, carm.image_size_px)
-    return ImagingSetup(carm.intrinsics(), Distortion(), carm_marker_from_xray, size)
+    blur = blur_sigma_px(carm, twin.scenario.xray)
+    return ImagingSetup(carm.intrinsics(), Distortion(), carm_marker_from_xray, size, blur)
 
 
 def calibrate(
@@ -105,10 +107,19 @@ def _calibrate(scenario: Scenario, protocol: PlateProtocol) -> tuple[ImagingSetu
         result.calibration.distortion,
         result.carm_marker.carm_marker_from_xray,
         shots[0].image.shape[::-1],
+        result.blur_sigma_px,
     )
     scores = score_calibration(result, truth, scene)
     scores["reprojection_rms_px"] = result.calibration.reprojection_rms_px
+    scores["blur_sigma_px"] = result.blur_sigma_px
     return setup, scores
+
+
+def measured_blur_px(scenario: Scenario) -> float:
+    """The detector blur (px) the C-arm calibration measures for ``scenario``'s C-arm and image
+    chain (:func:`calibrate`, kept for the process): what a recovery experiment gives its shots
+    instead of the twin's own number."""
+    return float(calibrate(scenario)[0].blur_sigma_px)
 
 
 def register(scenario: Scenario) -> tuple[np.ndarray, dict]:

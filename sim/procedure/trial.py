@@ -1,8 +1,9 @@
 """One closed-loop trial in the twin: calibrate, image, guide, drill, score -> ``report.json``.
 
 The guidance controller (``navigation.guidance``) drives the twin's devices at tracker rate; the
-twin plays the people: the technician who turns the C-arm when the positioning aid asks, the
-events after imaging (the leg moves, a marker is covered) and the surgeon who drills.  Ground
+twin plays the people: the technician who turns the C-arm when guidance asks (the positioning
+aid's correction, or a second view across true lateral), the events after imaging (the leg
+moves, a marker is covered) and the surgeon who drills.  Ground
 truth is read only here, to score.
 """
 
@@ -10,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -20,7 +21,7 @@ from navigation.calibration.hand_eye import HandEyeError
 from navigation.calibration.procedure import CalibrationError
 from navigation.geometry import Axis
 from navigation.guidance import GuidanceController, GuidanceSettings, State
-from navigation.recovery import Recovery, positioning_aid
+from navigation.recovery import ImagingSetup, PairRecoverer, Recoverer, Recovery
 from navigation.recovery.model import warm_up as warm_recovery
 from sim.procedure.methods import recoverer_for
 from sim.procedure.scoring import HoleScore, score_hole
@@ -73,16 +74,62 @@ class TrialResult:
     shot_poses: list[np.ndarray] = field(default_factory=list)
 
 
-def _timed_recoverer(recover, shots: list, timings: list, twin: Twin, shot_poses: list):
-    def run(shot: XrayShot) -> Recovery:
-        shot_poses.append(world_from_xray(twin.model, twin.data))
-        start = time.perf_counter()
-        recovery = recover(shot)
-        timings.append(1e3 * (time.perf_counter() - start))
-        shots.append((shot, recovery))
+class _ShotLog:
+    """The run's shots as the C-arm takes them, with its true pose then (sim only), paired with
+    the recovery each went into, and each recovery's time (ms)."""
+
+    def __init__(self, twin: Twin) -> None:
+        self.twin = twin
+        self.taken: list[XrayShot] = []
+        self.poses: list[np.ndarray] = []
+        self.shots: list[tuple[XrayShot, Recovery]] = []
+        self.recovery_ms: list[float] = []
+
+    def took(self, shot: XrayShot) -> None:
+        self.taken.append(shot)
+        self.poses.append(world_from_xray(self.twin.model, self.twin.data))
+
+    def recovered(self, recovery: Recovery, n_shots: int, start: float) -> Recovery:
+        self.recovery_ms.append(1e3 * (time.perf_counter() - start))
+        self.shots.extend((shot, recovery) for shot in self.taken[-n_shots:])
         return recovery
 
-    return run
+
+class _LoggedImager:
+    """The run's C-arm, each shot logged as it is taken."""
+
+    def __init__(self, imager, log: _ShotLog) -> None:
+        self.imager, self.log = imager, log
+
+    def acquire(self) -> XrayShot:
+        shot = self.imager.acquire()
+        self.log.took(shot)
+        return shot
+
+
+class _Timed:
+    """The run's recoverer, each recovery timed and logged with its shots."""
+
+    def __init__(self, recoverer: Recoverer, log: _ShotLog) -> None:
+        self.recoverer, self.log = recoverer, log
+        self.method = recoverer.method
+
+    def recover(self, image: np.ndarray, imaging: ImagingSetup) -> Recovery:
+        start = time.perf_counter()
+        return self.log.recovered(self.recoverer.recover(image, imaging), 1, start)
+
+
+class _TimedPair(_Timed):
+    def recover_pair(self, image, imaging, image2, imaging2, xray2_from_xray1) -> Recovery:
+        start = time.perf_counter()
+        pair = self.recoverer
+        assert isinstance(pair, PairRecoverer)
+        recovery = pair.recover_pair(image, imaging, image2, imaging2, xray2_from_xray1)
+        return self.log.recovered(recovery, 2, start)
+
+
+def _logged(recoverer: Recoverer, log: _ShotLog) -> Recoverer:
+    return (_TimedPair if isinstance(recoverer, PairRecoverer) else _Timed)(recoverer, log)
 
 
 def run_trial(
@@ -96,8 +143,10 @@ def run_trial(
     robot_url: str | None = None,
     tracker: str = "sim",
     carm: str = "sim",
+    shots: int = 1,
 ) -> TrialResult:
-    """Run the procedure of ``scenario`` with recovery ``method``; never raises for a refusal."""
+    """Run the procedure of ``scenario`` with recovery ``method`` (from ``shots`` views: 1, or 2
+    recovered together); never raises for a refusal."""
     start = time.perf_counter()
     twin = twin or Twin(scenario, seed, robot_url=robot_url, tracker=tracker, carm=carm)
     t_setup = time.perf_counter()
@@ -106,18 +155,23 @@ def run_trial(
     except (CalibrationError, HandEyeError) as exc:  # no set-up: the run refuses, says why
         return _refused_setup(twin, method, str(exc), start)
     setup_ms = 1e3 * (time.perf_counter() - t_setup)
-    shots: list = []
-    shot_poses: list[np.ndarray] = []
-    recovery_ms: list[float] = []
-    nail = twin.scene.parts.nail
-    recover = recoverer_for(method, setup.imaging, nail, tool_curve=tool_curve, twin=twin)
+    log = _ShotLog(twin)
+    recoverer = recoverer_for(
+        method,
+        twin.scene.parts.nail,
+        settings=twin.scenario.recovery,
+        tool_curve=tool_curve,
+        twin=twin,
+        shots=shots,
+    )
+    settings = settings or GuidanceSettings.for_rate(1.0 / twin.period_s)
     controller = GuidanceController(
-        twin.devices,
+        replace(twin.devices, imager=_LoggedImager(twin.devices.imager, log)),
         twin.scene.parts.robot,
         setup.robot_marker_from_robot_base,
         setup.imaging,
-        _timed_recoverer(recover, shots, recovery_ms, twin, shot_poses),
-        settings or GuidanceSettings.for_rate(1.0 / twin.period_s),
+        _logged(recoverer, log),
+        replace(settings, shots=shots),
     )
     surgeon = SimSurgeon(
         twin.model,
@@ -130,10 +184,10 @@ def run_trial(
     surgeon.park()
     twin.imager.warm_up()
     warm_recovery()
-    result = TrialResult({}, twin, controller, setup, shots, shot_poses=shot_poses)
+    result = TrialResult({}, twin, controller, setup, log.shots, shot_poses=log.poses)
     with twin.robot:
         _loop(twin, controller, surgeon, result)
-    result.report = _report(result, method, recovery_ms, setup_ms, start)
+    result.report = _report(result, method, log.recovery_ms, setup_ms, start)
     return result
 
 
@@ -171,8 +225,7 @@ def _loop(twin: Twin, controller: GuidanceController, surgeon: SimSurgeon, resul
         if state in (State.REFUSED, State.DONE):
             return
         if state is State.REPOSITION:
-            aid = positioning_aid(controller.recoveries[-1])
-            twin.turn_carm(aid.angular_deg, aid.orbital_deg)
+            twin.turn_carm(*_technician_turn(twin, controller))
             controller.resume_imaging()
         if controller.targets and not events_done:
             twin.park_carm()
@@ -209,6 +262,17 @@ def _loop(twin: Twin, controller: GuidanceController, surgeon: SimSurgeon, resul
             lost_since = None
         twin.advance(twin.period_s)
     controller.abort(f"the procedure did not finish within {MAX_SIM_S:g} s of simulated time")
+
+
+def _technician_turn(twin: Twin, controller: GuidanceController) -> tuple[float, float]:
+    """The turn the technician makes for guidance's request: the aid's correction as asked; a
+    second view by the asked angle toward the other side of true lateral (as a radiographer
+    sees it), the relative pose then being the tracker's business."""
+    angular, orbital = controller.turn_request_deg
+    if controller.settings.shots == 2 and not controller.recoveries:
+        side = -1.0 if twin.carm_angular_deg() >= 0.0 else 1.0
+        return side * abs(angular), orbital
+    return angular, orbital
 
 
 def _apply_events(twin: Twin) -> None:
@@ -264,7 +328,7 @@ def _report(result: TrialResult, method: str, recovery_ms, setup_ms: float, star
         "holes": holes,
         "recovery": [
             {"status": r.status, "reason": r.reason, **{k: _num(v) for k, v in r.quality.items()}}
-            for _, r in result.shots
+            for r in controller.recoveries
         ],
         "calibration": {k: v for k, v in result.setup.calibration_scores.items() if _plain(v)},
         "registration": result.setup.registration_scores,

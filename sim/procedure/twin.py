@@ -142,6 +142,11 @@ class Twin:
             self.data.ctrl[act] += np.radians(delta)
         self.advance(SETTLE_LIMIT_S / 5)
 
+    def carm_angular_deg(self) -> float:
+        """The C-arm's angular rotation from true lateral as its servo holds it, deg."""
+        act = self.model.actuator(names.servo(names.CARM_ANGULAR)).id
+        return float(np.degrees(self.data.ctrl[act]))
+
     def park_carm(self, slide_mm: float = PARK_SLIDE_MM) -> None:
         """The technician slides the C-arm along the table, out of the robot's way (its
         intensifier stands between the robot and the thigh in a lateral view)."""

@@ -2,10 +2,6 @@
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -14,7 +10,7 @@ from models.carm import XrayExposure
 from models.materials import load_attenuation_table
 from models.scenario import load_scenario
 from navigation.calibration.beads import BeadDetections, detect_beads
-from sim.experiments.calibration import calibration_data, render_plate_shot
+from sim.procedure.carm_calibration import calibration_data, render_plate_shot
 from sim.scene import build_scene
 from sim.xray.detector import OPEN_FIELD_LEVEL
 from sim.xray.render import XrayRenderer

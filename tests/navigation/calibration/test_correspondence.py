@@ -2,10 +2,6 @@
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 import cv2
 import numpy as np
 import pytest
@@ -16,7 +12,7 @@ from models.materials import load_attenuation_table
 from models.scenario import load_scenario
 from navigation.calibration.beads import BeadDetections, detect_beads
 from navigation.calibration.correspondence import match_plate
-from sim.experiments.calibration import calibration_data, render_plate_shot
+from sim.procedure.carm_calibration import calibration_data, render_plate_shot
 from sim.scene import build_scene
 from sim.xray.render import XrayRenderer
 

@@ -3,10 +3,6 @@ and every bad input refused or worked around with its reason."""
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 import numpy as np
 import pytest
 
@@ -17,7 +13,7 @@ from navigation.calibration.procedure import (
     PlateShot,
     calibrate_from_plate_shots,
 )
-from sim.experiments.calibration import PlateProtocol, opencv_baseline, score, take_plate_shots
+from sim.procedure.carm_calibration import PlateProtocol, opencv_baseline, score, take_plate_shots
 from sim.scene import build_scene
 
 

@@ -1,9 +1,5 @@
 """Fronto-parallel recovery and the positioning aid on rendered lateral shots (seed 001)."""
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 from dataclasses import replace
 
 import numpy as np
@@ -16,7 +12,7 @@ from models.scenario import load_scenario
 from navigation.calibration import Distortion
 from navigation.recovery import FrontoparallelRecoverer, positioning_aid, resolve_sign
 from navigation.recovery.ellipse import fit_ellipse, orthogonal_distances
-from sim.experiments.recovery import axis_errors, make_cases, true_axes_xray
+from sim.cases import axis_errors, make_cases, true_axes_xray
 from sim.scene import build_scene
 from sim.xray.detector import expose
 from sim.xray.render import XrayRenderer

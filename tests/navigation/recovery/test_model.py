@@ -1,9 +1,5 @@
 """Model-based recovery (issue 5): rendered shots within +-10 deg, blank and empty shots."""
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 import dataclasses
 import time
 
@@ -14,7 +10,7 @@ from models.catalogue import load_part
 from models.recovery_settings import ModelSettings
 from models.scenario import load_scenario
 from navigation.recovery import ModelRecoverer
-from sim.experiments.recovery import make_cases, score_method
+from sim.cases import make_cases, score_method
 
 from .setups import imaging
 
@@ -148,7 +144,7 @@ def test_wrong_inputs(cases, nail, blur_px):
 def test_every_adversarial_kind_is_refused_or_right(nail, blur_px):
     """One shot of each refusal case (nail out of view, a drill or the robot over a hole, blank,
     saturated, wrong size, another nail or hole size, a blurred shot): no false positive."""
-    from sim.experiments.recovery import adversarial_cases, axis_errors
+    from sim.cases import adversarial_cases, axis_errors
 
     for case in adversarial_cases(seed=2, per_kind=1):
         result = recover_model(case.image, case.K, nail, blur_px)

@@ -80,15 +80,15 @@ def test_the_settings_change_what_a_method_does(settings):
 
 
 def test_unknown_methods_keys_and_missing_state_are_refused_by_name(tmp_path):
-    with pytest.raises(ValueError, match="unknown recovery method 'hough'.*model"):
+    with pytest.raises(ValueError, match=r"unknown recovery method 'hough'.*model"):
         make_recoverer("hough", NAIL)
     assert needs_tool_curve("toolcurve") and not needs_tool_curve("model")
     with pytest.raises(ValueError, match="tool-curve database"):
         make_recoverer("toolcurve", NAIL)
     path = tmp_path / "bad.toml"
     path.write_text("[recovery.model]\nmax_chii = 2.0\n")
-    with pytest.raises(ConfigError, match="recovery.model.max_chii: unknown key"):
+    with pytest.raises(ConfigError, match=r"recovery\.model\.max_chii: unknown key"):
         load_scenario(path)
     path.write_text("[recovery.model]\ndepth_scan = [1.1, 0.9, 3]\n")
-    with pytest.raises(ConfigError, match="recovery.model: depth_scan"):
+    with pytest.raises(ConfigError, match=r"recovery\.model: depth_scan"):
         load_scenario(path)

@@ -1,7 +1,3 @@
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 import numpy as np
 import pytest
 
@@ -9,8 +5,8 @@ from models.catalogue import load_part
 from models.recovery_settings import ToolcurveSettings
 from navigation.recovery.result import RecoveryRefused
 from navigation.recovery.toolcurve import ToolCurve, ToolcurveRecoverer, hole_areas
-from sim.experiments.recovery import axis_errors
-from sim.experiments.toolcurve import (
+from sim.cases import axis_errors
+from sim.procedure.tool_curve import (
     PROTOCOL_DEG,
     TEST_DEG,
     build_tool_curve,

@@ -1,15 +1,11 @@
 """Two tracked shots, one pose per hole fitted to both (issue 5, ``distalnav run --shots 2``)."""
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 import numpy as np
 import pytest
 
 from models.catalogue import load_part
 from navigation.recovery import ModelRecoverer, recover_two_shots
-from sim.experiments.recovery import axis_errors, make_two_shot_cases
+from sim.cases import axis_errors, make_two_shot_cases
 
 from .setups import imaging
 

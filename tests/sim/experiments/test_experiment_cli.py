@@ -6,8 +6,8 @@ import json
 import math
 
 from models.scenario import SCENES_DIR
+from sim.cases import ADVERSARIAL_KINDS
 from sim.cli import main
-from sim.experiments.recovery import ADVERSARIAL_KINDS
 
 FIGURES = ("angle_mean_deg", "angle_p95_deg", "position_mean_mm", "position_p95_mm")
 
