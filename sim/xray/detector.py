@@ -3,16 +3,21 @@
 Quantum noise is Poisson in the number of detected quanta.  Below ``EXACT_POISSON_BELOW`` quanta a
 pixel is drawn from the Poisson law itself; above, from the normal law of the same mean and
 variance (skewness 1/sqrt(lambda) < 0.32 there), which is what makes a 1024x1024 shot cheap.
-All draws come from the caller's generator, so a seed gives the same image.
+All draws come from the caller's generator, so a seed gives the same image, and on every
+machine: the chain runs in float64 and its blur is :func:`sim.xray.blur.gaussian_blur`, a fixed
+order of IEEE operations, where OpenCV's SIMD paths rounded float32 sums differently per CPU
+(issue 14).  A grey level can then differ between machines only where ``exp``'s last bit (libm
+builds differ) moves a pixel's expected level across a half grey level, about one pixel in 10^6
+shots.
 """
 
 from __future__ import annotations
 
-import cv2
 import numba
 import numpy as np
 
 from models.carm import CArm, XrayExposure
+from sim.xray.blur import gaussian_blur
 
 OPEN_FIELD_LEVEL = 40000.0  # uint16 grey level of the unattenuated beam
 EXACT_POISSON_BELOW = 10.0  # quanta
@@ -30,11 +35,11 @@ def expose(
     line_integrals: np.ndarray, carm: CArm, exposure: XrayExposure, rng: np.random.Generator
 ) -> np.ndarray:
     """(H, W) uint16 image: bright open field, dark where the beam is attenuated."""
-    transmitted = np.exp(-line_integrals.astype(np.float32))
+    transmitted = np.exp(-line_integrals.astype(np.float64))
     sigma = blur_sigma_px(carm, exposure)
     if sigma > 0.0:
-        transmitted = cv2.GaussianBlur(transmitted, (0, 0), sigma)
-    expected = transmitted * np.float32(exposure.photons_per_pixel)
+        transmitted = gaussian_blur(transmitted, sigma)
+    expected = transmitted * float(exposure.photons_per_pixel)
     gain = OPEN_FIELD_LEVEL / exposure.photons_per_pixel
     out = np.empty(expected.shape, dtype=np.uint16)
     if not exposure.noise:
