@@ -66,7 +66,7 @@ def test_a_hole_out_of_reach_is_refused_naming_the_joint():
     assert not _laser_was_lit(result)
 
 
-@pytest.mark.parametrize("method", ["model", "frontoparallel"])
+@pytest.mark.parametrize("method", ["frontoparallel"])  # model: test_reproducible_run
 def test_navigation_methods_run_to_a_report(method):
     report = run_trial(FAST, method).report
     assert report["method"] == method and report["fluoro_shots"] >= 1
