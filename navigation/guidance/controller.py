@@ -68,7 +68,7 @@ class GuidanceSettings:
     max_shots: int = 4
     probe_depth_mm: float = 600.0  # where a C-arm move is measured, along the central ray
     shots: int = 1  # shots per recovery: 1, or 2 (two views recovered together)
-    second_view_deg: float = 15.0  # the second view's angular rotation from the first, deg
+    second_view_deg: float = 10.0  # the second view's angular rotation from the first, deg
 
     def __post_init__(self) -> None:
         if self.shots not in (1, 2):

@@ -3,6 +3,7 @@ without recovery error), and the refusals a run must give."""
 
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from models.scenario import load_scenario
@@ -73,3 +74,15 @@ def test_navigation_methods_run_to_a_report(method):
     assert report["status"] in ("guided", "refused")
     if report["status"] == "refused":
         assert report["refusal_reason"]
+
+
+def test_two_shots_take_a_second_view_across_lateral_and_guide():
+    result = run_trial(FAST, "model", shots=2)
+    report = result.report
+    assert report["fluoro_shots"] == 2 and len(result.shots) == 2
+    assert report["status"] == "guided", report["refusal_reason"]
+    assert [r["shots"] for r in report["recovery"]] == [2.0]  # one recovery of both views
+    first, second = (np.degrees(np.arccos(np.clip(p[:3, 2] @ result.shot_poses[0][:3, 2], -1, 1)))
+                     for p in result.shot_poses)  # fmt: skip
+    assert first == 0.0 and abs(second - 10.0) < 0.5  # the second view 10 deg from the first
+    assert max(_errors(report)) <= 0.5
