@@ -30,7 +30,7 @@ from navigation.recovery.detection import detect_holes, hole_tilt_deg
 from navigation.recovery.ellipse import Ellipse
 from navigation.recovery.imaging import ImagingSetup, undistorted
 from navigation.recovery.positioning_aid import positioning_aid
-from navigation.recovery.recoverer import run_guarded
+from navigation.recovery.recoverer import check_design, run_guarded
 from navigation.recovery.result import HoleEstimate, Recovery
 
 __all__ = ["METHOD", "FrontoparallelRecoverer"]
@@ -56,8 +56,7 @@ class FrontoparallelRecoverer:
     method: str = METHOD
 
     def __post_init__(self) -> None:
-        if not isinstance(self.nail, NailDesign):
-            raise TypeError(f"nail: expected a NailDesign, got {type(self.nail).__name__}")
+        check_design(self.nail)
 
     def recover(self, image: np.ndarray, imaging: ImagingSetup) -> Recovery:
         """Each distal hole's axis in ``xray`` (mm), or a refusal with the aid's figures."""

@@ -58,7 +58,7 @@ from navigation.recovery.detection import NailBand, detect_holes, hole_tilt_deg
 from navigation.recovery.ellipse import Ellipse
 from navigation.recovery.imaging import ImagingSetup, undistorted
 from navigation.recovery.piecefit import PieceFit, Roi
-from navigation.recovery.recoverer import run_guarded
+from navigation.recovery.recoverer import check_design, run_guarded
 from navigation.recovery.result import HoleEstimate, Recovery, RecoveryRefused
 
 __all__ = [
@@ -127,8 +127,7 @@ class ModelRecoverer:
     method: str = METHOD
 
     def __post_init__(self) -> None:
-        if not isinstance(self.nail, NailDesign):
-            raise TypeError(f"nail: expected a NailDesign, got {type(self.nail).__name__}")
+        check_design(self.nail)
 
     def recover(
         self,

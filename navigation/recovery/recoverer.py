@@ -14,6 +14,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from models.nail import NailDesign
 from models.recovery_settings import ShotChecks
 from navigation.recovery.imaging import ImagingSetup
 from navigation.recovery.result import Recovery, RecoveryRefused, check_shot
@@ -45,6 +46,13 @@ class PairRecoverer(Recoverer, Protocol):
         """Each hole's axis in the first shot's ``xray`` from both shots (``xray2_from_xray1``
         (4, 4), mm: the second view's frame from the first's), or a refusal."""
         ...
+
+
+def check_design(nail: object) -> None:
+    """Raise ``TypeError`` unless ``nail`` is a :class:`NailDesign` (a method is built for the
+    design navigation knows, never a catalogue name or a deformed nail)."""
+    if not isinstance(nail, NailDesign):
+        raise TypeError(f"nail: expected a NailDesign, got {type(nail).__name__}")
 
 
 def run_guarded(

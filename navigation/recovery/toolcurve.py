@@ -37,7 +37,7 @@ from models.nail import NailDesign
 from models.recovery_settings import ShotChecks, ToolcurveSettings
 from navigation.geometry import Axis
 from navigation.recovery.imaging import ImagingSetup
-from navigation.recovery.recoverer import run_guarded
+from navigation.recovery.recoverer import check_design, run_guarded
 from navigation.recovery.result import HoleEstimate, Recovery, RecoveryRefused
 
 METHOD = "toolcurve"
@@ -249,8 +249,7 @@ class ToolcurveRecoverer:
     method: str = METHOD
 
     def __post_init__(self) -> None:
-        if not isinstance(self.nail, NailDesign):
-            raise TypeError(f"nail: expected a NailDesign, got {type(self.nail).__name__}")
+        check_design(self.nail)
         if self.sign not in (1, -1):
             raise ValueError(f"sign must be +1 or -1, got {self.sign}")
 
