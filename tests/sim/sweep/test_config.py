@@ -157,3 +157,16 @@ def test_overrides_set_nested_keys_and_check_them():
     assert leaf_hint("carm.angular_deg") is float
     with pytest.raises(ConfigError, match="unknown key 'nope'"):
         leaf_hint("nope")
+
+
+def test_a_grid_varies_a_recovery_setting_checked_like_any_key():
+    base = load_scenario()
+    tuned = apply_overrides(
+        base, {"recovery.model.max_chi": 2.0, "recovery.model.fit.max_iterations": 20}
+    )
+    assert tuned.recovery.model.max_chi == 2.0 and tuned.recovery.model.fit.max_iterations == 20
+    assert tuned.recovery.frontoparallel == base.recovery.frontoparallel
+    with pytest.raises(ConfigError, match=r"recovery\.model\.max_chi = 0\.5: out of range"):
+        apply_overrides(base, {"recovery.model.max_chi": 0.5})
+    with pytest.raises(ConfigError, match=r"recovery\.model\.depth_scan = .*needs 0 < lo <= hi"):
+        apply_overrides(base, {"recovery.model.depth_scan": [1.1, 0.9, 3]})
