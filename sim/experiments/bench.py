@@ -9,8 +9,8 @@ import numpy as np
 
 from models.scenario import load_scenario
 from sim.scene import build_scene
+from sim.xray.detector import expose
 from sim.xray.render import shared_renderer
-from sim.xray.shot import take_shot
 
 WARMUP = 3
 
@@ -27,22 +27,30 @@ def _median_ms(fn: Callable[[], object], repeats: int) -> tuple[float, list[floa
 
 
 def bench_drr(repeats: int = 30) -> dict:
-    """A full 1024x1024 lateral shot of the default scene: line integrals and detector."""
+    """A full 1024x1024 lateral shot of the default scene: line integrals and detector, both
+    timed within each shot (so the parts add up to the whole, whatever the machine's load)."""
     scene = build_scene(load_scenario())
     data = scene.make_data()
     exposure = scene.scenario.xray
-    renderer = shared_renderer(scene.parts.carm, exposure.distortion)
+    carm = scene.parts.carm
+    renderer = shared_renderer(carm, exposure.distortion)
     rng = np.random.default_rng(0)
-
-    def shot():
-        return take_shot(scene, data, exposure, rng, renderer=renderer)
-
-    median, times = _median_ms(shot, repeats)
-    integrals_ms, _ = _median_ms(lambda: renderer.line_integrals(scene.model, data), repeats)
+    integrals_ms, detector_ms = [], []
+    for i in range(WARMUP + repeats):
+        start = time.perf_counter()
+        integrals = renderer.line_integrals(scene.model, data)
+        middle = time.perf_counter()
+        expose(integrals, carm, exposure, rng)
+        end = time.perf_counter()
+        if i >= WARMUP:
+            integrals_ms.append(1e3 * (middle - start))
+            detector_ms.append(1e3 * (end - middle))
+    total = np.add(integrals_ms, detector_ms)
     return {
-        "drr_1024_median_ms": median,
-        "drr_1024_p90_ms": float(np.percentile(times, 90)),
-        "drr_1024_line_integrals_median_ms": integrals_ms,
+        "drr_1024_median_ms": float(np.median(total)),
+        "drr_1024_p90_ms": float(np.percentile(total, 90)),
+        "drr_1024_line_integrals_median_ms": float(np.median(integrals_ms)),
+        "drr_1024_detector_median_ms": float(np.median(detector_ms)),
         "drr_repeats": repeats,
     }
 

@@ -100,7 +100,9 @@ def test_deformed_centre_line_keeps_arc_length_and_stays_rigid(lateral, dorsal, 
     deformation = NailDeformation(
         lateral_mm=lateral, dorsal_mm=dorsal, torsion_deg=torsion, bend_length_mm=length
     )
-    s = np.linspace(0.0, length, 401)
+    # 200 chords: the polyline falls short of the arc by at most 1.1e-6 of its length over
+    # these draws (a 20 mm lateral and dorsal bend over 60 mm), well inside the tolerance
+    s = np.linspace(0.0, length, 201)
     points = np.array([centreline_frame(deformation, si)[:3, 3] for si in s])
     arc = np.linalg.norm(np.diff(points, axis=0), axis=1).sum()
     assert arc == pytest.approx(length, rel=1e-5)  # chord sum of a fine polyline

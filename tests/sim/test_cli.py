@@ -39,9 +39,15 @@ def test_calibrate_writes_the_calibration_and_its_figures(tmp_path):
 
 
 def test_the_drr_bench_reports_its_medians():
-    figures = bench_drr(repeats=2)
-    assert figures["drr_repeats"] == 2
-    assert 0.0 < figures["drr_1024_line_integrals_median_ms"] <= figures["drr_1024_median_ms"]
+    figures = bench_drr(repeats=3)
+    assert figures["drr_repeats"] == 3
+    # both parts are timed within each shot, so neither can exceed the whole under any load
+    integrals, detector = (
+        figures["drr_1024_line_integrals_median_ms"],
+        figures["drr_1024_detector_median_ms"],
+    )
+    assert 0.0 < integrals <= figures["drr_1024_median_ms"]
+    assert 0.0 < detector <= figures["drr_1024_median_ms"]
 
 
 def _fast_scenario(tmp_path):

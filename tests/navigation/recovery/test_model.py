@@ -141,12 +141,13 @@ def test_wrong_inputs(cases, nail, blur_px):
     assert not unmeasured.ok and "no measured detector blur" in unmeasured.reason
 
 
-def test_every_adversarial_kind_is_refused_or_right(nail, blur_px):
+def test_every_adversarial_kind_is_refused_or_right(nail, blur_px, adversarial_shots):
     """One shot of each refusal case (nail out of view, a drill or the robot over a hole, blank,
-    saturated, wrong size, another nail or hole size, a blurred shot): no false positive."""
-    from sim.cases import adversarial_cases, axis_errors
+    saturated, wrong size, another nail or hole size, a blurred shot): no false positive.
+    ``adversarial_shots``: ``adversarial_cases(seed=2, per_kind=1)`` (tests/conftest.py)."""
+    from sim.cases import axis_errors
 
-    for case in adversarial_cases(seed=2, per_kind=1):
+    for case in adversarial_shots:
         result = recover_model(case.image, case.K, nail, blur_px)
         if not result.ok:
             assert result.reason and result.holes == ()

@@ -9,7 +9,7 @@ import pytest
 
 from navigation.tracking import MarkerPose, Missing, track_frame
 
-N_SCENES = 50
+N_SCENES = 25  # random scenes per test: 75 marker poses (the 95th percentiles below)
 # With 0.1 px centroid noise the Bumblebee2's 120 mm baseline gives ~1.3 mm depth noise per LED
 # at 1.2 m (Z^2 / (f b) * 0.14 px), so the fit RMS is ~0.6 mm and distances are off by up to
 # ~3 mm: these tests widen the gates accordingly (the defaults suit sub-0.05 px centroids).

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from sim.cases import ADVERSARIAL_KINDS, adversarial_cases
+from sim.cases import ADVERSARIAL_KINDS
 
 
-def test_adversarial_cases_cover_every_kind_with_truth_where_there_is_a_nail():
-    cases = adversarial_cases(seed=1, per_kind=1)
+def test_adversarial_cases_cover_every_kind_with_truth_where_there_is_a_nail(adversarial_shots):
+    cases = adversarial_shots  # adversarial_cases(seed=2, per_kind=1), tests/conftest.py
     assert [c.kind for c in cases] == list(ADVERSARIAL_KINDS)
     for case in cases:
         has_truth = case.kind not in ("out_of_view", "blank", "saturated", "wrong_size")

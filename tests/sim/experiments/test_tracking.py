@@ -63,6 +63,8 @@ def test_a_marker_behind_the_leg_is_missing_with_a_reason(scene):
     assert isinstance(result["carm"], MarkerPose) and isinstance(result["robot"], MarkerPose)
 
 
+@pytest.mark.slow  # a statistical sweep: 36 rendered grid poses (~20 s), the figures of
+# docs/results.md; the default suite checks the rendered rig on the default scene above
 def test_both_profiles_stay_within_the_first_order_bound():
     figures = measure_profiles(seed=0)
     assert figures["tracking_rendered_missing"] <= figures["tracking_grid_poses"] // 4

@@ -15,17 +15,21 @@ BASE = load_scenario()
 EXACT = replace(BASE, errors=replace(BASE.errors, calibration=False, tracking=False, surgeon=False))
 
 
-@pytest.fixture
-def emulator_url():
+@pytest.fixture(scope="module")
+def serial_run():
+    """One oracle trial with the robot behind the firmware emulator on a local socket (the port
+    the OS gives), and the emulator that ran it: both tests read the same run."""
     stream = SocketServerStream("127.0.0.1", 0)
     emulator = RobotEmulator(stream, load_part("robots", "bartlab_4dof")).start()
-    yield stream.url, emulator
-    emulator.stop()
+    try:
+        yield run_trial(EXACT, "oracle", robot_url=stream.url), emulator
+    finally:
+        emulator.stop()
 
 
-def test_emulated_robot_gives_the_sim_robot_report(emulator_url):
-    url, emulator = emulator_url
-    serial = run_trial(EXACT, "oracle", robot_url=url).report
+def test_emulated_robot_gives_the_sim_robot_report(serial_run):
+    result, emulator = serial_run
+    serial = result.report
     sim = run_trial(EXACT, "oracle").report
     assert serial["status"] == sim["status"] == "guided"
     for a, b in zip(serial["holes"], sim["holes"], strict=True):
@@ -37,16 +41,13 @@ def test_emulated_robot_gives_the_sim_robot_report(emulator_url):
     assert moves, "the emulator executed no move"
 
 
-def test_the_recording_of_a_mirrored_robot_has_commanded_and_reported_joints(
-    emulator_url, tmp_path
-):
+def test_the_recording_of_a_mirrored_robot_has_commanded_and_reported_joints(serial_run, tmp_path):
     import subprocess
     from pathlib import Path
 
     from sim.recording import record_trial
 
-    url, _ = emulator_url
-    result = run_trial(EXACT, "oracle", robot_url=url)
+    result, _ = serial_run
     history = result.twin.robot.history
     assert history and all(len(j) == 4 for _, _, j in history)
     path = record_trial(result, tmp_path / "run.rrd")

@@ -21,16 +21,22 @@ def _laser_was_lit(result) -> bool:
     return any(cmd == ("laser", (True,)) for cmd in result.twin.robot.commands)
 
 
-def test_default_run_is_guided_and_both_holes_hit_the_sensor():
-    report = run_trial(FAST, "oracle").report
+@pytest.fixture(scope="module")
+def fast_report():
+    """The report of the oracle run of ``FAST``, its seed: what a fresh run must repeat."""
+    return run_trial(FAST, "oracle").report
+
+
+def test_default_run_is_guided_and_both_holes_hit_the_sensor(fast_report):
+    report = fast_report
     assert report["status"] == "guided", report["refusal_reason"]
     assert all(h["sensor_hit"] for h in report["holes"])
     assert max(_errors(report)) <= 0.2
 
 
-def test_same_seed_gives_the_same_report():
-    a, b = run_trial(FAST, "oracle").report, run_trial(FAST, "oracle").report
-    assert a["holes"] == b["holes"]
+def test_same_seed_gives_the_same_report(fast_report):
+    again = run_trial(FAST, "oracle").report  # a fresh run, after the module's earlier ones
+    assert again["holes"] == fast_report["holes"]
 
 
 def test_sensor_hit_with_the_beam_on_the_true_axis_means_the_drill_passes():

@@ -59,19 +59,20 @@ def test_four_trials_on_two_workers_write_four_rows_and_a_summary(make_config, t
 
 
 def test_an_interrupted_sweep_resumes_to_exactly_the_trials_asked_for(make_config, tmp_path):
-    config = load_sweep_config(make_config(trials=5))
+    # 4 trials: 2 on 2 workers before the interruption, the other 2 on resume
+    config = load_sweep_config(make_config(trials=4))
     out = tmp_path / "out"
     first = run_sweep(config, out, workers=2, progress=False, stop_after=2, write_summary=False)
     assert first.interrupted and first.ran == 2
     assert len(_rows(out)) == 2
     with pytest.raises(ConfigError, match="--resume"):
         run_sweep(config, out, workers=1, progress=False)
-    second = run_sweep(config, out, workers=2, progress=False, resume=True)
-    assert (second.skipped, second.ran) == (2, 3)
-    assert [r["trial"] for r in _rows(out)] == [0, 1, 2, 3, 4]
+    second = run_sweep(config, out, workers=1, progress=False, resume=True)
+    assert (second.skipped, second.ran) == (2, 2)
+    assert [r["trial"] for r in _rows(out)] == [0, 1, 2, 3]
     again = run_sweep(config, out, workers=1, progress=False, resume=True)
-    assert again.ran == 0 and len(_rows(out)) == 5
-    other = load_sweep_config(make_config(name="other", trials=5))
+    assert again.ran == 0 and len(_rows(out)) == 4
+    other = load_sweep_config(make_config(name="other", trials=4))
     with pytest.raises(ConfigError, match="another config"):
         run_sweep(other, out, workers=1, progress=False, resume=True)
 
