@@ -143,18 +143,29 @@ class ModelRecoverer:
         previous shot's answer moved by the tracked C-arm); missing holes start from the
         detectors, and a given start is fitted alone (no mirror candidate).
         """
+        return run_guarded(
+            self.method,
+            image,
+            imaging,
+            self.checks,
+            lambda: self._checked(*self.fit_shot(image, imaging, initial)),
+        )
+
+    def fit_shot(
+        self,
+        image: np.ndarray,
+        imaging: ImagingSetup,
+        initial: dict[str, np.ndarray] | None = None,
+    ) -> tuple[HoleFits, NailBand]:
+        """Every hole's fit on a checked shot (undistorted, the holes detected, the pieces
+        fitted with the calibrated blur) and the detected nail band; no consistency refusal is
+        decided here (:meth:`recover` does, the two-shot fit its own)."""
         K = np.asarray(imaging.K, dtype=np.float64)
-
-        def solve() -> Recovery:
-            sigma = measured_blur(imaging)
-            values = undistorted(image, K, imaging.distortion)
-            band, ellipses = detect_holes(values, K, self.nail, self.settings.detection)
-            fits = fit_holes(
-                values, K, self.nail, band, ellipses, initial or {}, sigma, self.settings
-            )
-            return self._checked(fits, band)
-
-        return run_guarded(self.method, image, imaging, self.checks, solve)
+        sigma = measured_blur(imaging)
+        values = undistorted(image, K, imaging.distortion)
+        band, ellipses = detect_holes(values, K, self.nail, self.settings.detection)
+        fits = fit_holes(values, K, self.nail, band, ellipses, initial or {}, sigma, self.settings)
+        return fits, band
 
     def _checked(self, holes: HoleFits, band: NailBand) -> Recovery:
         s = self.settings

@@ -25,13 +25,11 @@ import numpy.typing as npt
 
 from navigation.geometry import Axis, invert
 from navigation.recovery.consistency import line_angle_deg, nail_consistency
-from navigation.recovery.detection import detect_holes
-from navigation.recovery.imaging import ImagingSetup, undistorted
+from navigation.recovery.imaging import ImagingSetup
 from navigation.recovery.model import (
     HoleFits,
     ModelRecoverer,
     effective_attenuation,
-    fit_holes,
     measured_blur,
 )
 from navigation.recovery.multiview import View, fit_piece_views
@@ -44,11 +42,7 @@ __all__ = ["TwoShotRecoverer", "recover_two_shots"]
 def _single(recoverer: ModelRecoverer, image: np.ndarray, imaging: ImagingSetup) -> HoleFits:
     """One shot's fits (the one-shot method's, without its refusals)."""
     check_shot(image, imaging.size_px, recoverer.checks)
-    K = np.asarray(imaging.K, dtype=np.float64)
-    values = undistorted(image, K, imaging.distortion)
-    band, ellipses = detect_holes(values, K, recoverer.nail, recoverer.settings.detection)
-    sigma = measured_blur(imaging)
-    return fit_holes(values, K, recoverer.nail, band, ellipses, {}, sigma, recoverer.settings)
+    return recoverer.fit_shot(image, imaging)[0]
 
 
 def recover_two_shots(

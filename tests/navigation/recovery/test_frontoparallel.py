@@ -6,18 +6,19 @@ import numpy as np
 import pytest
 
 from models.catalogue import load_part
-from models.materials import load_attenuation_table
 from models.recovery_settings import FrontoparallelSettings
 from models.scenario import load_scenario
 from navigation.calibration import Distortion
-from navigation.recovery import FrontoparallelRecoverer, positioning_aid, resolve_sign
+from navigation.recovery import (
+    FrontoparallelRecoverer,
+    ImagingSetup,
+    positioning_aid,
+    resolve_sign,
+)
 from navigation.recovery.ellipse import fit_ellipse, orthogonal_distances
 from sim.cases import axis_errors, make_cases, true_axes_xray
 from sim.scene import build_scene
-from sim.xray.detector import expose
-from sim.xray.render import XrayRenderer
-
-from .setups import imaging
+from sim.xray.shot import take_shot
 
 K = load_part("carms", "generic_9in").intrinsics()
 NONE = Distortion()
@@ -25,8 +26,7 @@ MIN_AXIS_RATIO = FrontoparallelSettings().min_axis_ratio
 
 
 def recover_frontoparallel(image, K, distortion, nail, size_px=(1024, 1024)):
-    setup = imaging(K)
-    setup = type(setup)(setup.K, distortion, setup.carm_marker_from_xray, size_px)
+    setup = ImagingSetup.uncalibrated_pose(K, size_px, None, distortion)
     return FrontoparallelRecoverer(nail).recover(image, setup)
 
 
@@ -114,7 +114,6 @@ class _Shooter:
     def __init__(self, scenario):
         self.scenario = scenario
         self.rng = np.random.default_rng(5)
-        self.renderer = None
         self.shots = 0
 
     def __call__(self, angular_deg, orbital_deg):
@@ -124,13 +123,7 @@ class _Shooter:
         )
         scene = build_scene(s)
         data = scene.make_data()
-        if self.renderer is None:
-            self.renderer = XrayRenderer(
-                scene.parts.carm, load_attenuation_table(), distortion=False
-            )
-        image = expose(
-            self.renderer.line_integrals(scene.model, data), scene.parts.carm, s.xray, self.rng
-        )
+        image = take_shot(scene, data, s.xray, self.rng)
         self.shots += 1
         return image, true_axes_xray(scene, data)
 
