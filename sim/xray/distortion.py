@@ -2,9 +2,10 @@
 
 In the detector plane, relative to the principal point, a point at radius ``r`` moves outward by
 ``pincushion_rim_mm * (r / R)^3`` (pincushion) and along the circle by
-``s_distortion_rim_mm * (r / R)^3`` (S-distortion), ``R`` being half the detector width.  The
-renderer needs the inverse, where each distorted pixel's ray goes; it is solved by fixed-point
-iteration to far below a pixel.
+``s_distortion_rim_mm * (r / R)^3`` (S-distortion), ``R`` being half the detector width.  In
+complex form, ``w = z (1 + c |z|^2)`` with ``c = k + i s``: the map keeps the direction of ``z``
+up to the rotation of ``1 + c |z|^2``, so its inverse is a one-dimensional equation for ``|z|``,
+``|z| |1 + c |z|^2| = |w|``, solved by Newton's method to rounding, then ``z = w / (1 + c |z|^2)``.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import numpy as np
 
 from models.carm import CArm
 
-_ITERATIONS = 30
+_MAX_ITERATIONS = 20  # Newton on |z|: 4-5 reach rounding on this C-arm
 
 
 def _coefficients(carm: CArm) -> tuple[float, float]:
@@ -33,7 +34,19 @@ def distort(carm: CArm, xy: np.ndarray) -> np.ndarray:
 
 def undistort(carm: CArm, xy_d: np.ndarray) -> np.ndarray:
     """Distorted normalised coordinates (N, 2) -> the ideal ones (inverse of :func:`distort`)."""
-    xy = np.array(xy_d, dtype=float, copy=True)
-    for _ in range(_ITERATIONS):
-        xy = xy + (xy_d - distort(carm, xy))
-    return xy
+    k, s = _coefficients(carm)
+    c = complex(k, s)
+    xy_d = np.asarray(xy_d, dtype=float)
+    w = xy_d[..., 0] + 1j * xy_d[..., 1]
+    rho = np.abs(w)
+    r = rho.copy()  # |z|, from the distorted radius
+    for _ in range(_MAX_ITERATIONS):
+        q = 1.0 + c * r * r
+        m = np.abs(q)
+        slope = m + 2.0 * r * r * np.real(np.conj(q) * c) / m  # d(r |q|) / dr
+        step = (r * m - rho) / slope
+        r -= step
+        if np.max(np.abs(step), initial=0.0) <= 1e-16:
+            break
+    z = w / (1.0 + c * r * r)
+    return np.stack([z.real, z.imag], axis=-1)

@@ -24,3 +24,19 @@ def test_undistort_inverts_distort_across_the_field():
     rng = np.random.default_rng(0)
     xy = rng.uniform(-0.12, 0.12, size=(1000, 2))
     np.testing.assert_allclose(distort(CARM, undistort(CARM, xy)), xy, atol=1e-12)
+
+
+def test_undistort_inverts_a_strong_s_distortion_and_the_centre():
+    """Ten times the catalogue's distortion, both kinds, and the principal point itself."""
+    from dataclasses import replace
+
+    strong = replace(
+        CARM,
+        pincushion_rim_mm=10 * CARM.pincushion_rim_mm,
+        s_distortion_rim_mm=10 * CARM.s_distortion_rim_mm + 5.0,
+    )
+    rng = np.random.default_rng(1)
+    xy = np.vstack([[0.0, 0.0], rng.uniform(-0.12, 0.12, size=(1000, 2))])
+    ideal = undistort(strong, xy)
+    np.testing.assert_array_equal(ideal[0], [0.0, 0.0])
+    np.testing.assert_allclose(distort(strong, ideal), xy, atol=1e-12)
