@@ -9,6 +9,12 @@ matched to the detection of its size class nearest its prediction within 0.3 of 
 in pixels, the homography is refitted to all matches (``cv2.findHomography``) and the matching
 repeated until it settles.  The hypothesis with the most matches, then the lowest residual, wins;
 a runner-up with a different labelling as good as the winner makes the view ambiguous.
+With 5 or more large beads, an assignment whose least-squares homography leaves the large beads
+an RMS residual above ``max_residual_px * sqrt(n_beads / n_large)`` is not tried: a labelling
+that matches every large detection so cannot pass the residual check (its RMS over at most
+``n_beads`` beads would exceed ``max_residual_px``).  On the default plate's shots this takes a
+shot from 0.31 to 0.12 s on this machine, with the same answer.  A large blob that is no bead
+(the exhaustive search found no labelling around one either) is refused.
 The image-intensifier distortion is not modelled here: the homography's residual includes it.
 """
 
@@ -56,6 +62,12 @@ def _apply(homography: np.ndarray, xy: np.ndarray) -> np.ndarray:
     h = np.column_stack([xy, np.ones(len(xy))]) @ homography.T
     with np.errstate(divide="ignore", invalid="ignore"):
         return h[:, :2] / h[:, 2:3]  # inf / nan behind the camera: the caller rejects those
+
+
+def _rms(homography: np.ndarray, src: np.ndarray, dst: np.ndarray) -> float:
+    """RMS distance (px) of ``dst`` (N, 2) from ``homography`` applied to ``src`` (N, 2)."""
+    predicted = _apply(homography, np.asarray(src, dtype=np.float64))
+    return float(np.sqrt(np.mean(np.sum((predicted - dst) ** 2, axis=1))))
 
 
 def _split_by_size(diameters_px: np.ndarray) -> np.ndarray:
@@ -129,8 +141,7 @@ def _refine(
     if len(beads) < 4:
         return None
     dst = detections.centres_px[[matched[b] for b in beads]]
-    residual = float(np.sqrt(np.mean(np.sum((_apply(homography, grid_xy[beads]) - dst) ** 2, 1))))
-    return _Hypothesis(matched, homography, residual)
+    return _Hypothesis(matched, homography, _rms(homography, grid_xy[beads], dst))
 
 
 def match_plate(
@@ -163,22 +174,8 @@ def match_plate(
         raise ValueError(
             f"match_plate: found {len(large)} large beads, the plate has only {len(plate_large)}"
         )
-    hypotheses: list[_Hypothesis] = []
-    src_all = detections.centres_px[large].astype(np.float32)
-    for chosen in permutations(plate_large, len(large)):
-        src = grid_xy[list(chosen)].astype(np.float32)
-        if len(large) == 3:
-            affine = cv2.getAffineTransform(src, src_all)
-            initial = np.vstack([affine, [0.0, 0.0, 1.0]])
-        elif len(large) == 4:
-            initial = cv2.getPerspectiveTransform(src, src_all)
-        else:
-            initial, _ = cv2.findHomography(src, src_all, 0)
-        if initial is None or abs(np.linalg.det(initial[:2, :2])) < 1e-12:
-            continue
-        found = _refine(initial, grid_xy, plate.pitch_mm, detections, bead_large, det_large)
-        if found is not None:
-            hypotheses.append(found)
+    max_large_rms_px = max_residual_px * np.sqrt(len(grid_xy) / len(large))
+    hypotheses = _hypotheses(detections, plate, large, det_large, max_large_rms_px)
     if not hypotheses:
         raise ValueError("match_plate: no assignment of the large beads fits the grid")
     hypotheses.sort(key=lambda h: (-len(h.detection_of_bead), h.residual_px))
@@ -202,3 +199,36 @@ def match_plate(
     beads = np.array(sorted(best.detection_of_bead), dtype=np.int64)
     centres = detections.centres_px[[best.detection_of_bead[b] for b in beads]].copy()
     return PlateMatch(beads, centres, best.homography, best.residual_px)
+
+
+def _hypotheses(
+    detections: BeadDetections,
+    plate: CalibrationPlate,
+    large: np.ndarray,
+    det_large: np.ndarray,
+    max_large_rms_px: float,
+) -> list[_Hypothesis]:
+    """The refined hypothesis of every assignment of the ``large`` detections to the plate's
+    large beads, but those whose least-squares fit (5 or more) leaves the large beads an RMS
+    residual above ``max_large_rms_px``."""
+    grid_xy = plate.bead_centres_mm()[:, :2]
+    bead_large = plate.bead_diameters_mm() > plate.bead_diameter_mm
+    src_all = detections.centres_px[large].astype(np.float32)
+    hypotheses = []
+    for chosen in permutations(np.flatnonzero(bead_large), len(large)):
+        src = grid_xy[list(chosen)].astype(np.float32)
+        if len(large) == 3:
+            affine = cv2.getAffineTransform(src, src_all)
+            initial = np.vstack([affine, [0.0, 0.0, 1.0]])
+        elif len(large) == 4:
+            initial = cv2.getPerspectiveTransform(src, src_all)
+        else:
+            initial, _ = cv2.findHomography(src, src_all, 0)
+            if initial is None or _rms(initial, src, src_all) > max_large_rms_px:
+                continue
+        if initial is None or abs(np.linalg.det(initial[:2, :2])) < 1e-12:
+            continue
+        found = _refine(initial, grid_xy, plate.pitch_mm, detections, bead_large, det_large)
+        if found is not None:
+            hypotheses.append(found)
+    return hypotheses

@@ -117,6 +117,28 @@ def test_three_large_beads_still_match(shots):
     _check_identities(match, project, plate)
 
 
+def test_a_stray_large_blob_in_place_of_a_hidden_large_bead_is_refused(shots):
+    """Five large detections that no assignment of the plate's five fits (one is a blob off the
+    plate): refused with the reason, never labelled."""
+    image, project, plate = shots["in_plane_90"]
+    detections = detect_beads(image)
+    hidden = int(np.flatnonzero(plate.bead_diameters_mm() > plate.bead_diameter_mm)[-1])
+    at = project(plate.bead_centres_mm()[[hidden]])
+    keep = np.linalg.norm(detections.centres_px - at, axis=1) > 30.0
+    assert np.count_nonzero(~keep) == 1
+    big = int(np.argmax(detections.diameters_px))
+    stray = detections.centres_px[keep].min(axis=0) - 150.0  # beyond the plate's corner
+    with_stray = BeadDetections(
+        np.vstack([detections.centres_px[keep], stray]),
+        np.append(detections.diameters_px[keep], detections.diameters_px[big]),
+        np.append(detections.contrast[keep], detections.contrast[big]),
+    )
+    with pytest.raises(
+        ValueError, match=r"no assignment of the large beads|only \d+ beads matched"
+    ):
+        match_plate(with_stray, plate)
+
+
 def test_too_few_beads_refuses(shots):
     image, project, plate = shots["tilted"]
     # crop to a corner: beads (0, 0), (0, 1), (0, 2), (1, 0) and (1, 1)
