@@ -6,12 +6,17 @@ up to ``retries`` times, so that firmware that executed it but lost the reply re
 instead of executing twice.  Frames that fail their CRC, stale replies and garbage are skipped
 (the deframer resynchronises on the next ``0x00``).  Any port error makes the link *lost*: every
 later call raises :class:`~hardware.interface.DeviceError` at once.
+
+On a ``socket://`` link Nagle's algorithm is switched off (``TCP_NODELAY``): with the heartbeat
+running, Nagle holds each small request until the previous segment is acknowledged, and a
+GET_STATE reply took a median 24-41 ms instead of about a millisecond.
 """
 
 from __future__ import annotations
 
 import logging
 import random
+import socket
 import threading
 import time
 from collections.abc import Callable
@@ -40,6 +45,13 @@ log = logging.getLogger(__name__)
 _PORT_ERRORS = (serial.SerialException, OSError, ValueError, TypeError, AttributeError)
 # pyserial raises SerialException for most failures, but a port closed under a blocked read
 # surfaces as OSError / TypeError from its internals; all of them mean the port is gone.
+
+
+def _no_delay(port: serial.SerialBase) -> None:
+    """``TCP_NODELAY`` on a ``socket://`` port (pyserial keeps the socket as ``_socket``)."""
+    sock = getattr(port, "_socket", None)
+    if isinstance(sock, socket.socket):
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 
 
 @dataclass(frozen=True)
@@ -95,6 +107,7 @@ class Link:
                 write_timeout=self.write_timeout_s,
             )
             port.reset_input_buffer()
+            _no_delay(port)
         except _PORT_ERRORS as err:
             raise DeviceError(f"robot port {self.url}: cannot open: {err}") from None
         self._port, self.lost = port, None

@@ -212,6 +212,24 @@ def test_reconnect_after_the_cable_is_back(robot):
     arm.disconnect()
 
 
+def test_a_socket_link_sends_without_nagle_s_delay(robot):
+    """On ``socket://`` the host's socket has TCP_NODELAY set, so a request never waits behind
+    the heartbeat's unacknowledged segment."""
+    import socket
+
+    from hardware.emulator import SocketServerStream
+
+    server = SocketServerStream()
+    with RobotEmulator(server, robot):
+        link = Link(server.url)
+        link.open()
+        try:
+            sock = link._port._socket
+            assert sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY) != 0
+        finally:
+            link.close()
+
+
 def test_missing_port_is_reported(robot, tmp_path):
     with pytest.raises(DeviceError, match="cannot open"):
         SerialRobot(str(tmp_path / "ttyUSB9"), robot).connect()
