@@ -82,7 +82,10 @@ def test_supersample_below_two_is_refused(renderer):
         LedWindows(renderer.model, np.array([0]), 1, renderer._option, {})
 
 
-@pytest.mark.parametrize("roll_deg", [0.0, 100.0, 120.0, 180.0])
+# 100 deg (part hidden, as at 120) runs with the slow tests
+@pytest.mark.parametrize(
+    "roll_deg", [0.0, pytest.param(100.0, marks=pytest.mark.slow), 120.0, 180.0]
+)
 def test_windows_are_the_finely_rendered_frame(scene, renderer, fine, roll_deg):
     """Leg rolled so that the thigh hides the bone marker in part or whole: the windows keep
     every geom that may hide an LED, so each pixel is what the whole fine frame gives, but for

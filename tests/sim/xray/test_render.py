@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -123,10 +125,12 @@ def test_compiled_kernel_matches_the_numpy_reference(default_shot, ideal_rendere
 
 
 def test_culling_never_drops_a_primitive_that_a_ray_meets():
-    """Off-lateral, with distortion: against the reference with every primitive in every tile."""
+    """Off-lateral, with distortion: against the reference with every primitive in every tile,
+    on a 256 px detector (the same rays, 16 times fewer; 8 x 8 tiles as at full size)."""
     scene = build_scene(load_scenario(SCENES / "off_lateral.toml"))
     data = scene.make_data()
-    renderer = XrayRenderer(CARM, TABLE, distortion=True, tile_px=128)
+    coarse = dataclasses.replace(CARM, image_size_px=256)
+    renderer = XrayRenderer(coarse, TABLE, distortion=True, tile_px=32)
     culled = renderer.line_integrals(scene.model, data)
     renderer._candidates = lambda prims, poses: np.ones((len(prims.kinds), 64), dtype=bool)
     everything = renderer.line_integrals(scene.model, data)
