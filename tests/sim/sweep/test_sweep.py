@@ -29,11 +29,8 @@ def _rows(out: Path) -> list[dict]:
     return sorted(pq.read_table(out / "trials.parquet").to_pylist(), key=lambda r: r["trial"])
 
 
-def test_four_trials_on_two_workers_write_four_rows_and_a_summary(make_config, tmp_path):
-    config = load_sweep_config(make_config(trials=4))
-    out = tmp_path / "out"
-    outcome = run_sweep(config, out, workers=2, progress=False)
-    assert (outcome.ran, outcome.failed, outcome.planned, outcome.interrupted) == (4, 0, 4, False)
+def _check_rows_and_summary(config, out: Path) -> None:
+    """Four rows, one per planned trial, guided by the oracle, and the summary's files."""
     rows = _rows(out)
     assert [r["trial"] for r in rows] == [0, 1, 2, 3]
     for row, spec in zip(rows, plan(config), strict=True):
@@ -58,18 +55,23 @@ def test_four_trials_on_two_workers_write_four_rows_and_a_summary(make_config, t
     assert (out / "errors_vs_nail_deformation_lateral_mm.png").is_file()
 
 
-def test_an_interrupted_sweep_resumes_to_exactly_the_trials_asked_for(make_config, tmp_path):
-    # 4 trials: 2 on 2 workers before the interruption, the other 2 on resume
+def test_an_interrupted_sweep_resumes_on_two_workers_to_the_rows_and_summary_asked_for(
+    make_config, tmp_path
+):
+    # 4 trials: 2 on 2 workers before the interruption, the other 2 on 2 workers on resume (one
+    # test, as each start of a spawned pool costs seconds)
     config = load_sweep_config(make_config(trials=4))
     out = tmp_path / "out"
     first = run_sweep(config, out, workers=2, progress=False, stop_after=2, write_summary=False)
     assert first.interrupted and first.ran == 2
     assert len(_rows(out)) == 2
+    assert not (out / "summary.json").exists()
     with pytest.raises(ConfigError, match="--resume"):
         run_sweep(config, out, workers=1, progress=False)
-    second = run_sweep(config, out, workers=1, progress=False, resume=True)
-    assert (second.skipped, second.ran) == (2, 2)
-    assert [r["trial"] for r in _rows(out)] == [0, 1, 2, 3]
+    second = run_sweep(config, out, workers=2, progress=False, resume=True)
+    assert (second.skipped, second.ran, second.failed, second.planned) == (2, 2, 0, 4)
+    assert not second.interrupted
+    _check_rows_and_summary(config, out)
     again = run_sweep(config, out, workers=1, progress=False, resume=True)
     assert again.ran == 0 and len(_rows(out)) == 4
     other = load_sweep_config(make_config(name="other", trials=4))
