@@ -4,6 +4,7 @@ cost, and LED discs whose centroids sit on the projected LED centres."""
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 
 import cv2
 import mujoco
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from models.scenario import load_scenario
+from models.scenario import load_scenario, parts
 from sim.experiments import tracking
 from sim.ir import IrStereoRenderer
 from sim.ir.render import FLAGS_OFF
@@ -35,8 +36,32 @@ def renderer(scene):
 
 
 @pytest.fixture(scope="module")
-def fine(renderer):
-    """Whole frames rendered SUPERSAMPLE times finer and area-averaged to the camera's pixels."""
+def half_scene():
+    """The default scene seen by cameras of half the resolution (same field of view): the
+    whole-frame reference below costs a quarter."""
+    scenario = load_scenario()
+    full = parts(scenario)
+    camera = full.stereo_camera
+    half = replace(
+        camera,
+        width_px=camera.width_px // 2,
+        height_px=camera.height_px // 2,
+        pixel_size_um=2 * camera.pixel_size_um,
+    )
+    return build_scene(scenario, replace(full, stereo_camera=half))
+
+
+@pytest.fixture(scope="module")
+def half_renderer(half_scene):
+    with IrStereoRenderer(half_scene, supersample=SUPERSAMPLE) as r:
+        yield r
+
+
+@pytest.fixture(scope="module")
+def fine(half_renderer):
+    """Whole frames of ``half_renderer``'s cameras rendered SUPERSAMPLE times finer and
+    area-averaged to their pixels."""
+    renderer = half_renderer
     model = copy.deepcopy(renderer.model)
     model.vis.global_.offwidth = renderer.width * SUPERSAMPLE
     model.vis.global_.offheight = renderer.height * SUPERSAMPLE
@@ -82,28 +107,30 @@ def test_supersample_below_two_is_refused(renderer):
         LedWindows(renderer.model, np.array([0]), 1, renderer._option, {})
 
 
-# 100 deg (part hidden, as at 120) runs with the slow tests
-@pytest.mark.parametrize(
-    "roll_deg", [0.0, pytest.param(100.0, marks=pytest.mark.slow), 120.0, 180.0]
-)
-def test_windows_are_the_finely_rendered_frame(scene, renderer, fine, roll_deg):
+@pytest.mark.parametrize("roll_deg", [0.0, 100.0, 120.0, 180.0])
+def test_windows_are_the_finely_rendered_frame(half_scene, half_renderer, fine, roll_deg):
     """Leg rolled so that the thigh hides the bone marker in part or whole: the windows keep
     every geom that may hide an LED, so each pixel is what the whole fine frame gives, but for
     a few edge samples that the window's own projection rounds the other way (each fine pixel
     holds 1/16 of a pixel's area)."""
-    data = _rolled_leg(scene, roll_deg)
+    data = _rolled_leg(half_scene, roll_deg)
     for camera in (names.TRACKER_LEFT, names.TRACKER_RIGHT):
         expected = fine(data, camera)
         assert expected.max() > 0.9  # LEDs in view
-        difference = np.abs(renderer.radiance(data, camera) - expected)
+        difference = np.abs(half_renderer.radiance(data, camera) - expected)
         assert difference.max() <= 1 / SUPERSAMPLE**2, camera
         assert np.count_nonzero(difference > 1e-6) <= 4, camera
 
 
-@pytest.mark.parametrize("u_px", [0.3, 1022.6])
-def test_a_window_cut_by_the_image_edge_is_pasted_in_part(scene, renderer, fine, u_px):
-    """The F marker placed so that its LED 0 projects onto the left or right image edge."""
+@pytest.mark.parametrize("from_edge_px", [0.3, -1.4])
+def test_a_window_cut_by_the_image_edge_is_pasted_in_part(
+    half_scene, half_renderer, fine, from_edge_px
+):
+    """The F marker placed so that its LED 0 projects onto the left or right image edge (that
+    far inside it)."""
+    scene, renderer = half_scene, half_renderer
     data = tracking.clear_view(scene)
+    u_px = from_edge_px if from_edge_px > 0 else renderer.width + from_edge_px
     k = scene.parts.stereo_camera.intrinsics()
     depth_mm = 1200.0
     tracker_from_marker = np.eye(4)
