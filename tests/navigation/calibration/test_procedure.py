@@ -76,17 +76,25 @@ def test_too_few_beads_is_refused_with_the_count(setup):
         calibrate_from_plate_shots(shots[:2], scene.parts.plate)
 
 
-@pytest.mark.parametrize(("level", "reason"), [(40000, "blank image"), (65535, "saturated")])
-def test_blank_or_saturated_shots_are_skipped_with_their_reason(setup, level, reason):
+BAD_SHOTS = {40000: "blank image", 65535: "saturated"}  # a uniform image at this level: why
+
+
+def _uniform(shot: PlateShot, level: int) -> PlateShot:
+    image = np.full_like(shot.image, level)
+    return PlateShot(image, shot.tracker_from_plate_marker, shot.tracker_from_carm_marker)
+
+
+def test_blank_or_saturated_shots_are_skipped_with_their_reason(setup):
+    """All shots bad: refused with the reason; the first blank and the second saturated: both
+    skipped with their reasons, the calibration made from the rest (one calibration for both
+    kinds, as each costs seconds)."""
     scene, shots, _ = setup
-    bad = [
-        PlateShot(
-            np.full_like(s.image, level), s.tracker_from_plate_marker, s.tracker_from_carm_marker
-        )
-        for s in shots
-    ]
-    with pytest.raises(CalibrationError, match=reason):
-        calibrate_from_plate_shots(bad, scene.parts.plate)
-    mixed = calibrate_from_plate_shots([bad[0], *shots[1:]], scene.parts.plate)
-    assert reason in mixed.poses[0].skipped_reason
-    assert mixed.poses[0].n_points == 0 and mixed.n_points > 150
+    for level, reason in BAD_SHOTS.items():
+        with pytest.raises(CalibrationError, match=reason):
+            calibrate_from_plate_shots([_uniform(s, level) for s in shots], scene.parts.plate)
+    bad = [_uniform(shot, level) for shot, level in zip(shots, BAD_SHOTS, strict=False)]
+    mixed = calibrate_from_plate_shots([*bad, *shots[len(bad) :]], scene.parts.plate)
+    for pose, reason in zip(mixed.poses, BAD_SHOTS.values(), strict=False):
+        assert reason in pose.skipped_reason
+        assert pose.n_points == 0
+    assert all(pose.n_points >= 20 for pose in mixed.poses[len(bad) :])  # of 25 beads each
