@@ -26,7 +26,12 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
     )
     sweep.add_argument("--config", type=Path, required=True, help="sweep config TOML")
     sweep.add_argument("--trials", type=int, help="number of cases (default: the config's)")
-    sweep.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    sweep.add_argument(
+        "--workers",
+        type=int,
+        default=2,
+        help="local worker processes (default 2; 0: run the trials in this process)",
+    )
     sweep.add_argument(
         "--scheduler", help="tcp://HOST:PORT of a Dask scheduler (instead of local workers)"
     )
@@ -66,8 +71,8 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     if args.method is not None:
         changes["methods"] = (args.method,)
     config = config.with_changes(**changes)
-    if args.workers < 1:
-        raise ConfigError(f"--workers {args.workers}: must be at least 1")
+    if args.workers < 0:
+        raise ConfigError(f"--workers {args.workers}: must be 0 (this process) or more")
     out = args.out or Path("runs/sweeps") / config.name
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:

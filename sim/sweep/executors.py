@@ -7,6 +7,8 @@ start, then restored), so K workers use K cores and do not fight over them.  A D
 (``tcp://HOST:PORT``; the ``cluster`` extra) runs ``Client(address).get_executor()``; its
 workers must be able to import this package, and their threads are theirs to set
 (``dask worker --nthreads 1`` suits a trial, which is single-threaded but for the DRR).
+``workers = 0`` runs each trial in the calling process when it is submitted (no pool: for a
+debugger, a profiler, or a sweep of a few trials whose pool would cost more than they do).
 """
 
 from __future__ import annotations
@@ -51,8 +53,8 @@ class Workers:
     """An executor for trials and the number of trials it runs at once (``slots``)."""
 
     def __init__(self, workers: int = 2, scheduler: str | None = None) -> None:
-        if scheduler is None and workers < 1:
-            raise ValueError(f"--workers must be at least 1, got {workers}")
+        if scheduler is None and workers < 0:
+            raise ValueError(f"--workers must be 0 (this process) or more, got {workers}")
         self.workers = workers
         self.scheduler = scheduler
         self._client: Any = None
@@ -64,6 +66,8 @@ class Workers:
         """Words for the progress line and the summary."""
         if self.scheduler is not None:
             return f"dask {self.scheduler} ({self.slots} threads)"
+        if self.workers == 0:
+            return "this process"
         return f"{self.workers} local worker process(es)"
 
     @property
@@ -71,7 +75,7 @@ class Workers:
         """Trials that run at the same time."""
         if self._client is not None:
             return max(1, sum(self._client.nthreads().values()))
-        return self.workers
+        return max(1, self.workers)
 
     @property
     def can_restart(self) -> bool:
@@ -106,6 +110,8 @@ class Workers:
     def _open(self) -> cf.Executor:
         if self.scheduler is not None:
             return self._dask()
+        if self.workers == 0:
+            return InProcess()
         return process_pool(self.workers)
 
     def _dask(self) -> cf.Executor:
@@ -117,6 +123,18 @@ class Workers:
             ) from exc
         self._client = Client(self.scheduler, set_as_default=False)
         return self._client.get_executor(pure=False)
+
+
+class InProcess(cf.Executor):
+    """Runs each submitted call at once, in the caller's thread; the future is already done."""
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> cf.Future:
+        future: cf.Future = cf.Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except Exception as exc:
+            future.set_exception(exc)
+        return future
 
 
 def process_pool(

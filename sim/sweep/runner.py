@@ -103,7 +103,9 @@ def run_sweep(
 
 
 def _label(workers: int, scheduler: str | None) -> str:
-    return f"dask {scheduler}" if scheduler else f"{workers} local worker(s)"
+    if scheduler:
+        return f"dask {scheduler}"
+    return "this process" if workers == 0 else f"{workers} local worker(s)"
 
 
 def _rows(pool: Workers, specs: Iterator[TrialSpec], stop_after: int | None) -> Iterator[dict]:

@@ -55,11 +55,9 @@ def _check_rows_and_summary(config, out: Path) -> None:
     assert (out / "errors_vs_nail_deformation_lateral_mm.png").is_file()
 
 
-def test_an_interrupted_sweep_resumes_on_two_workers_to_the_rows_and_summary_asked_for(
-    make_config, tmp_path
-):
-    # 4 trials: 2 on 2 workers before the interruption, the other 2 on 2 workers on resume (one
-    # test, as each start of a spawned pool costs seconds)
+def test_an_interrupted_sweep_resumes_to_the_rows_and_summary_asked_for(make_config, tmp_path):
+    # 4 trials: 2 on 2 workers before the interruption, the other 2 on resume in this process
+    # (one pool: each start of a spawned pool costs seconds)
     config = load_sweep_config(make_config(trials=4))
     out = tmp_path / "out"
     first = run_sweep(config, out, workers=2, progress=False, stop_after=2, write_summary=False)
@@ -68,10 +66,11 @@ def test_an_interrupted_sweep_resumes_on_two_workers_to_the_rows_and_summary_ask
     assert not (out / "summary.json").exists()
     with pytest.raises(ConfigError, match="--resume"):
         run_sweep(config, out, workers=1, progress=False)
-    second = run_sweep(config, out, workers=2, progress=False, resume=True)
+    second = run_sweep(config, out, workers=0, progress=False, resume=True)
     assert (second.skipped, second.ran, second.failed, second.planned) == (2, 2, 0, 4)
     assert not second.interrupted
     _check_rows_and_summary(config, out)
+    assert json.loads((out / "summary.json").read_text())["workers"] == "this process"
     again = run_sweep(config, out, workers=1, progress=False, resume=True)
     assert again.ran == 0 and len(_rows(out)) == 4
     other = load_sweep_config(make_config(name="other", trials=4))
@@ -131,3 +130,9 @@ def test_killed_midway_the_command_resumes_to_exactly_n_rows(make_config, tmp_pa
     rows = _rows(out)
     assert [r["trial"] for r in rows] == list(range(6))
     assert not list((out / "trials.parquet").glob(".*"))  # no half-written part files
+
+
+def test_no_worker_count_below_zero(make_config, tmp_path):
+    config = load_sweep_config(make_config(trials=1))
+    with pytest.raises(ValueError, match="--workers must be 0"):
+        run_sweep(config, tmp_path / "out", workers=-1, progress=False)
