@@ -4,6 +4,10 @@ VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= runs/default
 export MUJOCO_GL ?= egl
+# Byte-code caches on (some environments set PYTHONDONTWRITEBYTECODE): each test worker imports
+# ~200 modules, and pytest rewrites every test module's asserts; without __pycache__ each worker
+# compiles all of them from source again (collection 12.8 s instead of 7.3 s on this machine).
+unexport PYTHONDONTWRITEBYTECODE
 
 .PHONY: run test test-slow lint format clean
 
