@@ -38,14 +38,16 @@ def make_cases(
     carm_range_deg: float = 10.0,
     base: Scenario | None = None,
     physics: bool = False,
+    deformation_range_sd: float | None = None,
 ) -> list[RecoveryCase]:
     """``n`` seeded lateral shots with their truth; ``physics``: each with a drawn realistic
-    exposure (:mod:`sim.cases.physics`)."""
+    exposure (:mod:`sim.cases.physics`); ``deformation_range_sd``: the deformations drawn
+    uniformly within Krettek's mean +- that many sd (:func:`~sim.cases.draws.draw_deformation`)."""
     base = base or load_scenario()
     rng = np.random.default_rng(seed)
     cases = []
     for _ in range(n):
-        scenario = case_scenario(base, rng, carm_range_deg, physics)
+        scenario = case_scenario(base, rng, carm_range_deg, physics, deformation_range_sd)
         scene = build_scene(scenario)
         data = scene.make_data()
         image = take_shot(scene, data, scenario.xray, rng)

@@ -51,6 +51,13 @@ def add_experiment_parser(subparsers: argparse._SubParsersAction) -> argparse.Ar
         "grid, glare 0-30 %%, blur 0.5-2 px, edge enhancement on/off, dose down to 1/5); the "
         "recovery is not told which",
     )
+    recovery.add_argument(
+        "--deformation-sd",
+        type=float,
+        metavar="K",
+        help="draw each deformation uniformly within Krettek's mean +- K sd (3: lateral to "
+        "-15 mm, dorsal to -25 mm, torsion to 2.4 deg) instead of from the distribution",
+    )
     recovery.add_argument("--json", type=Path, required=True, help="write the figures here")
     recovery.set_defaults(func=run_recovery_command)
 
@@ -72,6 +79,10 @@ def run_recovery_command(args: argparse.Namespace) -> int:
 
     if args.shots < 1:
         return _bad(f"--shots {args.shots}: must be at least 1")
+    if args.deformation_sd is not None and not args.deformation_sd > 0:
+        return _bad(f"--deformation-sd {args.deformation_sd}: must be positive")
+    if args.deformation_sd is not None and args.two_shot:
+        return _bad("--deformation-sd: not with --two-shot")
     base = load_scenario(args.scenario)
     if args.two_shot:
         if args.method != "model":
@@ -82,7 +93,12 @@ def run_recovery_command(args: argparse.Namespace) -> int:
         summary |= {"method": "model", "seed": args.seed, "seconds_per_shot": per_pair / 2}
     else:
         summary = run_recovery_sweep(
-            args.shots, args.seed, args.method, base=base, physics=args.physics_sweep
+            args.shots,
+            args.seed,
+            args.method,
+            base=base,
+            physics=args.physics_sweep,
+            deformation_range_sd=args.deformation_sd,
         )
         summary["shots_per_case"] = 1
     report = {

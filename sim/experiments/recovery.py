@@ -57,11 +57,13 @@ def run_recovery_sweep(
     base: Scenario | None = None,
     batch: int = 25,
     physics: bool = False,
+    deformation_range_sd: float | None = None,
 ) -> dict:
     """``n`` seeded shots (C-arm within +-``carm_range_deg`` of lateral, Krettek deformations, the
     scenario's dose, no intensifier distortion) scored per hole against the truth; ``physics``:
     each shot's physics drawn (:mod:`sim.cases.physics`), the recovery given the base
-    scenario's calibration.
+    scenario's calibration; ``deformation_range_sd``: the deformations uniform within Krettek's
+    mean +- that many sd instead.
 
     Returns the :meth:`MethodScore.summary` figures plus ``seconds_per_shot`` and the refusal
     reasons; rendered in batches of ``batch`` shots (seeds ``seed, seed + 1, ...``) to bound
@@ -71,7 +73,9 @@ def run_recovery_sweep(
     recoverer, imaging = _case_recoverer(method, base)
     scores, reasons, seconds = [], [], 0.0
     for k, start in enumerate(range(0, n, batch)):
-        cases = make_cases(min(batch, n - start), seed + k, carm_range_deg, base, physics)
+        cases = make_cases(
+            min(batch, n - start), seed + k, carm_range_deg, base, physics, deformation_range_sd
+        )
         t0 = time.perf_counter()
         score = score_method(lambda case: recoverer.recover(case.image, imaging), cases)
         seconds += time.perf_counter() - t0
@@ -81,6 +85,9 @@ def run_recovery_sweep(
     summary = total.summary()
     summary |= {"method": method, "seed": seed, "carm_range_deg": carm_range_deg}
     summary["physics"] = "drawn per shot" if physics else base.xray.physics
+    summary["deformation"] = (
+        "Krettek" if deformation_range_sd is None else f"uniform within +-{deformation_range_sd} sd"
+    )
     summary |= {"seconds_per_shot": seconds / n, "holes_scored": int(total.angle_deg.size)}
     summary["refusal_reasons"] = sorted(set(reasons))
     return summary

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import math
 
+import pytest
+
 from models.scenario import SCENES_DIR
 from sim.cases import ADVERSARIAL_KINDS
 from sim.cli import main
@@ -25,6 +27,7 @@ def test_recovery_writes_the_figures_of_its_shots(tmp_path, capsys):
     report = json.loads(out.read_text())
     assert report["shots"] == 2 and report["method"] == "model" and report["seed"] == 3
     assert not report["two_shot"] and report["scenario"] == "default"
+    assert report["deformation"] == "Krettek"
     assert 0 <= report["refused"] <= 2 and report["false_positives"] == 0
     assert isinstance(report["refusal_reasons"], list)
     assert report["holes_scored"] == 2 * (2 - report["refused"])
@@ -47,6 +50,16 @@ def test_recovery_of_two_shot_pairs(tmp_path):
     if not report["refused"]:
         _finite(report, FIGURES)
         assert report["angle_p95_deg"] < 1.0 and report["position_p95_mm"] < 1.0
+
+
+@pytest.mark.parametrize(
+    "extra", [["--deformation-sd", "0"], ["--deformation-sd", "3", "--two-shot"]]
+)
+def test_a_deformation_range_must_be_positive_and_one_shot(tmp_path, capsys, extra):
+    args = ["--shots", "1", *extra, "--json", str(tmp_path / "x.json")]
+    assert main(["experiment", "recovery", *args]) == 2
+    assert "--deformation-sd" in capsys.readouterr().err
+    assert not (tmp_path / "x.json").exists()
 
 
 def test_two_shots_take_only_the_model_method(tmp_path, capsys):
