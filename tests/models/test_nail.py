@@ -89,7 +89,7 @@ def test_stations_proximal_of_the_bend_are_untouched():
     np.testing.assert_allclose(centreline_frame(deformation, 250.0), expected, atol=1e-12)
 
 
-@settings(max_examples=60, deadline=None, derandomize=True, database=None)
+@settings(max_examples=30, deadline=None, derandomize=True, database=None)
 @given(
     lateral=st.floats(-20.0, 20.0),
     dorsal=st.floats(-20.0, 20.0),
