@@ -11,9 +11,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede im
 
 from models.config import ConfigError
 from models.scenario import load_scenario
+from sim.outputs import check_out_dir, check_out_file, remove_stale
 from sim.procedure.methods import METHODS
 
 BENCH_NAMES = ("drr", "tracking", "calibration", "recovery", "loop")
+EXIT_REFUSED = 3  # `run` exit code when navigation refused to guide (0: guided, 2: bad input)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -32,7 +34,12 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="distalnav", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="distalnav",
+        description=__doc__,
+        epilog=f"exit codes: 0 done, 2 bad input or device error, {EXIT_REFUSED} run refused to "
+        "guide (report.json says why)",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     scene = sub.add_parser("scene", help="build a scenario's MuJoCo scene and export its MJCF")
     scene.add_argument("--scenario", type=Path, help="scenario TOML (default: the default scene)")
@@ -103,8 +110,10 @@ def _scene(args: argparse.Namespace) -> int:
     from sim.scene import build_scene
     from sim.scene.overview import write_overview
 
+    check_out_file(args.mjcf, "--mjcf")
+    if args.overview is not None:
+        check_out_file(args.overview, "--overview")
     scene = build_scene(load_scenario(args.scenario))
-    args.mjcf.parent.mkdir(parents=True, exist_ok=True)
     args.mjcf.write_text(scene.to_xml())
     print(f"wrote the MJCF of scenario {scene.scenario.name!r} to {args.mjcf}")
     if args.overview is not None:
@@ -118,6 +127,7 @@ def _calibrate(args: argparse.Namespace) -> int:
     from sim.procedure.carm_calibration import run_calibration
     from sim.reports import calibration_report, write_json
 
+    check_out_dir(args.out)
     try:
         result, scores = run_calibration(load_scenario(args.scenario))
     except CalibrationError as exc:
@@ -148,6 +158,8 @@ def _run(args: argparse.Namespace) -> int:
         return 2
     overrides = {} if args.seed is None else {"seed": args.seed}
     scenario = load_scenario(args.scenario, **overrides)
+    check_out_dir(args.out)
+    remove_stale(args.out / "report.json", args.out / "run.rrd")
     try:
         result = run_trial(
             scenario,
@@ -167,12 +179,16 @@ def _run(args: argparse.Namespace) -> int:
         from sim.recording import record_trial
 
         print(f"wrote {record_trial(result, args.out / 'run.rrd')}")
+    if result.report["status"] != "guided":
+        print(f"distalnav run: refused: {result.report['refusal_reason']}", file=sys.stderr)
+        return EXIT_REFUSED
     return 0
 
 
 def _register(args: argparse.Namespace) -> int:
     from sim.procedure.registration import register_robot
 
+    check_out_dir(args.out)
     report = register_robot(load_scenario(args.scenario), seed=args.seed, out=args.out)
     for key, value in report.items():
         if isinstance(value, float):
@@ -193,6 +209,8 @@ def _bench(args: argparse.Namespace) -> int:
     from sim.experiments.bench_loop import bench_loop
     from sim.reports import write_json
 
+    if args.json is not None:
+        check_out_file(args.json, "--json")
     benches = {**BENCHES, "loop": bench_loop}
     names = BENCH_NAMES if args.which == "all" else (args.which,)
     figures: dict = {}

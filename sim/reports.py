@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -28,9 +29,12 @@ def to_jsonable(value: Any) -> Any:
 
 
 def write_json(path: str | Path, report: dict) -> Path:
+    """Write ``report`` as JSON, atomically: a reader (or a killed run) never sees half a file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(to_jsonable(report), indent=2) + "\n")
+    partial = path.with_name(f".{path.name}.partial")
+    partial.write_text(json.dumps(to_jsonable(report), indent=2) + "\n")
+    os.replace(partial, path)
     return path
 
 

@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+from sim.outputs import check_out_file
 from sim.procedure.methods import METHODS, ORACLE
 
 # the oracle reads a closed-loop twin's truth; the experiments have shots, not a twin
@@ -79,6 +80,7 @@ def run_recovery_command(args: argparse.Namespace) -> int:
 
     if args.shots < 1:
         return _bad(f"--shots {args.shots}: must be at least 1")
+    check_out_file(args.json, "--json")
     if args.deformation_sd is not None and not args.deformation_sd > 0:
         return _bad(f"--deformation-sd {args.deformation_sd}: must be positive")
     if args.deformation_sd is not None and args.two_shot:
@@ -119,6 +121,7 @@ def run_adversarial_command(args: argparse.Namespace) -> int:
 
     if args.per_kind < 1:
         return _bad(f"--per-kind {args.per_kind}: must be at least 1")
+    check_out_file(args.json, "--json")
     start = time.perf_counter()
     summary = run_adversarial(args.method, args.seed, args.per_kind)
     report = {"experiment": "adversarial", "per_kind": args.per_kind, **summary}

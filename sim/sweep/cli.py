@@ -59,6 +59,7 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
 def run_sweep_command(args: argparse.Namespace) -> int:
     """Run the sweep that ``args`` describe; the exit code."""
     from models.config import ConfigError
+    from sim.outputs import check_out_dir
     from sim.sweep.config import load_sweep_config
     from sim.sweep.runner import run_sweep
 
@@ -73,7 +74,7 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     config = config.with_changes(**changes)
     if args.workers < 0:
         raise ConfigError(f"--workers {args.workers}: must be 0 (this process) or more")
-    out = args.out or Path("runs/sweeps") / config.name
+    out = check_out_dir(args.out or Path("runs/sweeps") / config.name)
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         outcome = run_sweep(

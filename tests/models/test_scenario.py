@@ -60,3 +60,8 @@ def test_overrides_replace_top_level_keys():
 def test_docs_scenario_reference_is_generated_from_the_code():
     doc = (ROOT / "docs" / "scenario.md").read_text()
     assert scenario_keys_markdown() in doc, "regenerate docs/scenario.md: python -m models.scenario"
+
+
+def test_a_scenario_path_that_is_a_directory_is_refused_by_name(tmp_path):
+    with pytest.raises(ConfigError, match="is a directory"):
+        load_scenario(tmp_path)

@@ -7,7 +7,7 @@ import json
 import mujoco
 import pytest
 
-from sim.cli import main
+from sim.cli import EXIT_REFUSED, main
 from sim.experiments.bench import bench_drr
 
 
@@ -74,3 +74,50 @@ def test_run_refuses_an_unknown_device_naming_the_flag(tmp_path, capsys, flag, v
     args = ["run", "--scenario", str(_fast_scenario(tmp_path)), "--out", str(tmp_path)]
     assert main([*args, flag, value]) == 2
     assert flag in capsys.readouterr().err
+
+
+def test_a_refused_run_exits_3_and_replaces_an_earlier_report(tmp_path, capsys):
+    """The robot's base moved out of reach: refused with the joint named, exit code 3, and the
+    report.json of the earlier guided run in the same folder replaced by the refused one."""
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "report.json").write_text('{"status": "guided"}')
+    (out / "run.rrd").write_bytes(b"an earlier recording")
+    far = tmp_path / "far.toml"
+    far.write_text(
+        'name = "far"\n[errors]\ncalibration = false\n'
+        "[robot]\nbase_position_mm = [30.0, -700.0, 300.0]\n"
+    )
+    args = ["run", "--scenario", str(far), "--method", "oracle", "--out", str(out)]
+    assert main(args) == EXIT_REFUSED == 3
+    assert "refused" in capsys.readouterr().err
+    report = json.loads((out / "report.json").read_text())
+    assert report["status"] == "refused" and "j2_across" in report["refusal_reason"]
+    assert not (out / "run.rrd").exists()  # the earlier recording is gone, none was asked for
+    assert not list(out.glob(".*partial"))
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["run", "--out", "{file}"],
+        ["calibrate", "--out", "{file}"],
+        ["register-robot", "--out", "{file}"],
+        ["sweep", "--config", "sim/experiments/smoke.toml", "--out", "{file}"],
+        ["scene", "--mjcf", "{dir}"],
+        ["bench", "drr", "--json", "{dir}"],
+        ["bench", "drr", "--json", "{file}/x.json"],
+        ["experiment", "recovery", "--shots", "1", "--json", "{dir}"],
+        ["experiment", "adversarial", "--json", "{file}/x.json"],
+    ],
+)
+def test_an_output_path_that_cannot_take_the_output_fails_at_once(tmp_path, capsys, command):
+    """An existing file where a folder is wanted, a folder where a file is: exit 2 with the
+    option named, before any work (each of these would take seconds to minutes)."""
+    a_file = tmp_path / "taken"
+    a_file.write_text("not a folder")
+    args = [part.format(file=a_file, dir=tmp_path) for part in command]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert any(flag in err for flag in ("--out", "--mjcf", "--json")), err
+    assert "Traceback" not in err
