@@ -102,7 +102,8 @@ def log_beam(rec: rr.RecordingStream, result: TrialResult, replay: Replay, cycle
         rec.set_time(TIMELINE, duration=replay.times_s[row])
         if not cycle.laser_on:
             if was_on:
-                rec.log(LASER, rr.Clear(recursive=True))
+                for child in ("beam", "dot"):  # flat clears: recursive ones are deprecated
+                    rec.log(f"{LASER}/{child}", rr.Clear())
             was_on = False
             continue
         was_on = True

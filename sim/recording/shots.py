@@ -138,7 +138,8 @@ def true_pixels(carm: CArm, distorted: bool, points_xray: np.ndarray) -> np.ndar
 def _log_axes_2d(rec, path: str, axes: dict[str, Axis], to_pixels, colour) -> None:
     labels, centres, strips = axes_pixels(axes, to_pixels)
     if not labels:
-        rec.log(path, rr.Clear(recursive=True))
+        for child in ("centres", "axes"):  # flat clears: recursive ones are deprecated
+            rec.log(f"{path}/{child}", rr.Clear())
         return
     rec.log(f"{path}/centres", rr.Points2D(centres, radii=4.0, colors=[colour], labels=labels))
     rec.log(f"{path}/axes", rr.LineStrips2D(strips, radii=1.5, colors=[colour]))
@@ -149,7 +150,7 @@ def _log_detections(rec, recovery, imaging) -> None:
     path = f"{XRAY}/detections"
     found = [h for h in recovery.holes if {"centre_u_px", "centre_v_px"} <= set(h.quality)]
     if not found:
-        rec.log(path, rr.Clear(recursive=True))
+        rec.log(path, rr.Clear())
         return
     k_inv = np.linalg.inv(imaging.K)
     angles = np.linspace(0.0, 2 * np.pi, 48)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -41,7 +42,11 @@ def _rerun(*args: str) -> subprocess.CompletedProcess:
 
 
 def test_the_oracle_run_records_a_file_rerun_verifies(oracle_run, tmp_path):
-    path = record_trial(oracle_run, tmp_path / "out" / "run.rrd")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DeprecationWarning)
+        path = record_trial(oracle_run, tmp_path / "out" / "run.rrd")
+    deprecated = [str(w.message) for w in caught if issubclass(w.category, DeprecationWarning)]
+    assert not deprecated, deprecated  # e.g. Rerun's recursive clears
     assert path == tmp_path / "out" / "run.rrd"
     assert path.is_file()
     assert 0 < path.stat().st_size < MAX_BYTES
