@@ -49,18 +49,23 @@ def _parser() -> argparse.ArgumentParser:
 
     calibrate = sub.add_parser("calibrate", help="calibrate the C-arm from tracked plate shots")
     calibrate.add_argument("--scenario", type=Path, help="scenario TOML (default: the default)")
-    calibrate.add_argument("--out", type=Path, default=Path("runs/calibration"), help="output dir")
+    calibrate.add_argument(
+        "--out", type=Path, default=Path("runs/calibration"), help="output folder (%(default)s)"
+    )
     calibrate.set_defaults(func=_calibrate)
 
     run = sub.add_parser("run", help="one closed-loop procedure: image, guide, drill, score")
     run.add_argument("--scenario", type=Path, help="scenario TOML (default: the default)")
-    run.add_argument("--out", type=Path, default=Path("runs/default"), help="output dir")
+    run.add_argument(
+        "--out", type=Path, default=Path("runs/default"), help="output folder (%(default)s)"
+    )
     run.add_argument("--seed", type=int, help="seed (default: the scenario's)")
     run.add_argument(
         "--method",
         choices=METHODS,
         default="model",
-        help="hole-axis recovery ('oracle': the twin's truth, to isolate guidance error)",
+        help="hole-axis recovery (%(default)s; 'oracle': the twin's truth, to isolate guidance "
+        "error)",
     )
     run.add_argument(
         "--shots",
@@ -70,15 +75,19 @@ def _parser() -> argparse.ArgumentParser:
         help="views recovered together: 1, or 2 (the model method's two-shot fit; default 1)",
     )
     run.add_argument("--rerun", action="store_true", help="also write DIR/run.rrd")
-    run.add_argument("--robot", default="sim", help="sim | serial:URL")
-    run.add_argument("--tracker", default="sim", help="sim | camera:INDEX")
-    run.add_argument("--carm", default="sim", help="sim | video:INDEX | dicom:DIR")
+    run.add_argument("--robot", default="sim", help="sim | serial:URL (%(default)s)")
+    run.add_argument("--tracker", default="sim", help="sim | camera:INDEX (%(default)s)")
+    run.add_argument("--carm", default="sim", help="sim | video:INDEX | dicom:DIR (%(default)s)")
     run.set_defaults(func=_run)
 
     register = sub.add_parser("register-robot", help="hand-eye registration of the robot marker")
     register.add_argument("--scenario", type=Path, help="scenario TOML (default: the default)")
-    register.add_argument("--out", type=Path, default=Path("runs/registration"), help="output dir")
-    register.add_argument("--seed", type=int, default=0, help="seed of the poses and noise")
+    register.add_argument(
+        "--out", type=Path, default=Path("runs/registration"), help="output folder (%(default)s)"
+    )
+    register.add_argument(
+        "--seed", type=int, default=0, help="seed of the poses and noise (%(default)s)"
+    )
     register.set_defaults(func=_register)
 
     sub.add_parser(
@@ -90,7 +99,9 @@ def _parser() -> argparse.ArgumentParser:
     results = sub.add_parser("results", help="regenerate docs/results.md from sweeps and benches")
     results.add_argument("sweeps", nargs="*", type=Path, help="finished sweep folders")
     results.add_argument("--bench", nargs="*", type=Path, default=[], help="bench JSON files")
-    results.add_argument("--doc", type=Path, default=Path("docs/results.md"), help="the page")
+    results.add_argument(
+        "--doc", type=Path, default=Path("docs/results.md"), help="the page (%(default)s)"
+    )
     results.set_defaults(func=_results)
 
     from sim.experiments.cli import add_experiment_parser
@@ -100,7 +111,13 @@ def _parser() -> argparse.ArgumentParser:
     add_experiment_parser(sub)
 
     bench = sub.add_parser("bench", help="timing benchmarks (medians), optionally as JSON")
-    bench.add_argument("which", nargs="?", default="all", choices=[*BENCH_NAMES, "all"])
+    bench.add_argument(
+        "which",
+        nargs="?",
+        default="all",
+        choices=[*BENCH_NAMES, "all"],
+        help="which benchmark (%(default)s: every one)",
+    )
     bench.add_argument("--json", type=Path, help="write the figures to this JSON file")
     bench.set_defaults(func=_bench)
     return parser

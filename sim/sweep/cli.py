@@ -8,12 +8,15 @@ rows say why); 2 for a config error (printed by ``distalnav``'s ``main``); 130 w
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 from pathlib import Path
 from types import FrameType
 
 from sim.procedure.methods import METHODS
+
+MAX_WORKERS_PER_CORE = 4  # more local worker processes than this per core is refused
 
 
 def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -74,6 +77,17 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     config = config.with_changes(**changes)
     if args.workers < 0:
         raise ConfigError(f"--workers {args.workers}: must be 0 (this process) or more")
+    cores = os.cpu_count() or 1
+    if args.workers > MAX_WORKERS_PER_CORE * cores:
+        raise ConfigError(
+            f"--workers {args.workers}: more than {MAX_WORKERS_PER_CORE} per core on this "
+            f"machine's {cores} (each is a process with its own scene and renderer)"
+        )
+    if args.workers > cores:
+        print(
+            f"distalnav sweep: --workers {args.workers} on {cores} cores: the trials share cores",
+            file=sys.stderr,
+        )
     out = check_out_dir(args.out or Path("runs/sweeps") / config.name)
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:

@@ -121,3 +121,25 @@ def test_an_output_path_that_cannot_take_the_output_fails_at_once(tmp_path, caps
     err = capsys.readouterr().err
     assert any(flag in err for flag in ("--out", "--mjcf", "--json")), err
     assert "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("command", "shown"),
+    [
+        ("run", "runs/default"),
+        ("calibrate", "runs/calibration"),
+        ("register-robot", "runs/registration"),
+        ("bench", "all: every one"),
+        ("results", "docs/results.md"),
+    ],
+)
+def test_help_shows_the_defaults(capsys, command, shown):
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    assert shown in capsys.readouterr().out
+
+
+def test_help_gives_the_exit_codes(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert f"{EXIT_REFUSED} run refused" in " ".join(capsys.readouterr().out.split())

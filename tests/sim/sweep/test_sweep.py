@@ -136,3 +136,11 @@ def test_no_worker_count_below_zero(make_config, tmp_path):
     config = load_sweep_config(make_config(trials=1))
     with pytest.raises(ValueError, match="--workers must be 0"):
         run_sweep(config, tmp_path / "out", workers=-1, progress=False)
+
+
+def test_more_workers_than_four_a_core_are_refused_before_any_start(make_config, tmp_path, capsys):
+    cores = os.cpu_count() or 1
+    args = ["sweep", "--config", str(make_config(trials=1)), "--out", str(tmp_path / "out")]
+    assert main([*args, "--workers", str(4 * cores + 1)]) == 2
+    assert "per core" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
