@@ -4,7 +4,10 @@ Each generated section sits between ``<!-- results:NAME -->`` and ``<!-- /result
 lines; regenerating replaces the text between them and leaves the hand-written text around them
 alone (a section seen for the first time is appended).  ``distalnav results DIR... [--bench
 FILE...]`` does it: a sweep folder contributes its ``summary.md`` (without its plots), a bench
-JSON file its figures as a table; both with the command that produced them.
+JSON file its figures as a table; both with the command that produced them.  A folder that is
+not a finished sweep, or a file that is not a bench's JSON, is refused by name (``ConfigError``,
+exit 2) before the page is touched; a sweep with fewer rows than it planned (interrupted) is
+marked partial in its section, with the ``--resume`` that finishes it.
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ from __future__ import annotations
 import json
 import re
 from pathlib import Path
+
+from models.config import ConfigError
 
 DEFAULT_DOC = Path("docs/results.md")
 
@@ -30,20 +35,43 @@ def splice(doc: str, name: str, body: str) -> str:
     return doc.rstrip("\n") + "\n\n" + block + "\n"
 
 
+def _read_json(path: Path, what: str) -> dict:
+    try:
+        value = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file ({what})") from None
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ConfigError(f"{path}: not readable JSON ({what}): {exc}") from None
+    if not isinstance(value, dict):
+        raise ConfigError(f"{path}: expected a JSON object ({what})")
+    return value
+
+
 def sweep_section(folder: Path) -> tuple[str, str]:
-    """(name, markdown) of a finished sweep folder: its summary tables and the command."""
-    summary = (folder / "summary.md").read_text()
-    meta = json.loads((folder / "sweep.json").read_text())
+    """(name, markdown) of a sweep folder: its summary tables and the command; a sweep whose rows
+    fall short of its plan is marked partial."""
+    if not (folder / "summary.md").is_file():
+        raise ConfigError(f"{folder}: not a finished sweep folder (no summary.md)")
+    summary_md = (folder / "summary.md").read_text()
+    meta = _read_json(folder / "sweep.json", "the sweep's manifest")
+    summary = _read_json(folder / "summary.json", "the sweep's summary")
     name = meta["config"]["name"]
-    tables = summary.split("## Plots")[0].strip()
+    planned, rows = summary.get("trials_planned"), summary.get("rows")
+    tables = summary_md.split("## Plots")[0].strip()
     tables = re.sub(r"^# Sweep", "### Sweep", tables, count=1, flags=re.MULTILINE)
-    command = f"distalnav sweep --config sim/experiments/{name}.toml --out {folder}"
+    trials = f" --trials {planned}" if planned is not None else ""
+    command = f"distalnav sweep --config sim/experiments/{name}.toml{trials} --out {folder}"
+    if planned is not None and rows is not None and rows < planned:
+        tables = (
+            f"**Partial: {rows} of {planned} trials** (interrupted; `{command} --resume` "
+            f"finishes it).\n\n{tables}"
+        )
     return f"sweep-{name}", f"{tables}\n\nCommand: `{command}`"
 
 
 def bench_section(path: Path) -> tuple[str, str]:
     """(name, markdown) of a ``distalnav bench ... --json FILE`` output."""
-    figures = json.loads(path.read_text())
+    figures = _read_json(path, "a bench's figures")
     rows = ["| figure | value |", "| --- | --- |"]
     for key, value in figures.items():
         shown = f"{value:.4g}" if isinstance(value, float) else str(value)
@@ -54,8 +82,9 @@ def bench_section(path: Path) -> tuple[str, str]:
 
 def update(doc_path: Path, sweeps: list[Path], benches: list[Path]) -> Path:
     """Regenerate the sections of ``sweeps`` and ``benches`` in ``doc_path``."""
+    sections = [*map(sweep_section, sweeps), *map(bench_section, benches)]  # all read first
     doc = doc_path.read_text() if doc_path.exists() else "# Results\n"
-    for name, body in [*map(sweep_section, sweeps), *map(bench_section, benches)]:
+    for name, body in sections:
         doc = splice(doc, name, body)
     doc_path.write_text(doc)
     return doc_path

@@ -1,6 +1,9 @@
 import json
 
-from sim.experiments.results_doc import bench_section, splice, update
+import pytest
+
+from models.config import ConfigError
+from sim.experiments.results_doc import bench_section, splice, sweep_section, update
 
 DOC = "# Results\n\nhand-written text\n"
 
@@ -25,6 +28,7 @@ def test_update_from_a_sweep_folder_and_a_bench_file(tmp_path):
         "# Sweep `smoke`\n\n| a |\n| --- |\n| 1 |\n\n## Plots\n![x](x.png)\n"
     )
     (sweep / "sweep.json").write_text(json.dumps({"config": {"name": "smoke"}}))
+    (sweep / "summary.json").write_text(json.dumps({"trials_planned": 8, "rows": 8}))
     bench = tmp_path / "bench.json"
     bench.write_text(json.dumps({"drr_1024_median_ms": 43.91, "drr_repeats": 30}))
     doc = tmp_path / "results.md"
@@ -33,3 +37,32 @@ def test_update_from_a_sweep_folder_and_a_bench_file(tmp_path):
     assert "### Sweep `smoke`" in text and "![x]" not in text
     assert "| `drr_1024_median_ms` | 43.91 |" in text and "hand-written text" in text
     assert bench_section(bench)[0] == "bench-bench"
+    assert "--config sim/experiments/smoke.toml --trials 8 --out" in text
+    assert "Partial" not in text
+
+
+def _sweep(folder, planned: int, rows: int):
+    folder.mkdir()
+    (folder / "summary.md").write_text("# Sweep `smoke`\n\n| a |\n| --- |\n| 1 |\n")
+    (folder / "sweep.json").write_text(json.dumps({"config": {"name": "smoke"}}))
+    (folder / "summary.json").write_text(json.dumps({"trials_planned": planned, "rows": rows}))
+    return folder
+
+
+def test_an_interrupted_sweep_is_marked_partial_with_its_resume(tmp_path):
+    _, body = sweep_section(_sweep(tmp_path / "smoke", planned=8, rows=3))
+    assert body.startswith("**Partial: 3 of 8 trials**")
+    assert "--trials 8 --out" in body and "--resume" in body
+
+
+@pytest.mark.parametrize("what", ["missing sweep", "bad bench", "bench list"])
+def test_bad_inputs_are_refused_by_name_and_the_page_is_left_alone(tmp_path, what):
+    doc = tmp_path / "results.md"
+    doc.write_text(DOC)
+    good = _sweep(tmp_path / "good", planned=1, rows=1)
+    bench = tmp_path / "bench.json"
+    bench.write_text({"bad bench": "{not json", "bench list": "[1, 2]"}.get(what, "{}"))
+    sweeps = [good, tmp_path / "nowhere"] if what == "missing sweep" else [good]
+    with pytest.raises(ConfigError, match=r"nowhere|bench\.json"):
+        update(doc, sweeps, [bench])
+    assert doc.read_text() == DOC
