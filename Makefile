@@ -12,14 +12,17 @@ unexport PYTHONDONTWRITEBYTECODE
 .PHONY: run test test-slow lint format clean
 
 $(BIN)/python:
+	@echo "creating $(VENV)"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
+	@echo "installing distalnav and its dependencies into $(VENV) (the first time takes minutes)"
 	$(BIN)/python -m pip install --quiet -e '.'
 	touch $@
 
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
+	@echo "installing distalnav with its test tools into $(VENV) (the first time takes minutes)"
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@ $(VENV)/.installed
 

@@ -185,6 +185,7 @@ def _run(args: argparse.Namespace) -> int:
             tracker=args.tracker,
             carm=args.carm,
             shots=args.shots,
+            stage=_stage_printer("run"),
         )
     except (ValueError, DeviceError, ImportError) as exc:
         print(f"distalnav run: {exc}", file=sys.stderr)
@@ -195,11 +196,25 @@ def _run(args: argparse.Namespace) -> int:
     if args.rerun:
         from sim.recording import record_trial
 
+        print("distalnav run: writing the Rerun recording", file=sys.stderr, flush=True)
         print(f"wrote {record_trial(result, args.out / 'run.rrd')}")
     if result.report["status"] != "guided":
         print(f"distalnav run: refused: {result.report['refusal_reason']}", file=sys.stderr)
         return EXIT_REFUSED
     return 0
+
+
+def _stage_printer(command: str):
+    """Print each stage to stderr as it starts, with the seconds since the first."""
+    import time
+
+    start = time.perf_counter()
+
+    def stage(words: str) -> None:
+        elapsed = time.perf_counter() - start
+        print(f"distalnav {command} [{elapsed:5.1f} s] {words}", file=sys.stderr, flush=True)
+
+    return stage
 
 
 def _register(args: argparse.Namespace) -> int:

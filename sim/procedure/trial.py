@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -144,11 +145,20 @@ def run_trial(
     tracker: str = "sim",
     carm: str = "sim",
     shots: int = 1,
+    stage: Callable[[str], None] | None = None,
 ) -> TrialResult:
     """Run the procedure of ``scenario`` with recovery ``method`` (from ``shots`` views: 1, or 2
-    recovered together); never raises for a refusal."""
+    recovered together); never raises for a refusal.  ``stage`` is told, in words, each stage as
+    it starts (the command line prints them)."""
+    stage = stage or (lambda _: None)
     start = time.perf_counter()
+    stage("building the scene and opening the devices")
     twin = twin or Twin(scenario, seed, robot_url=robot_url, tracker=tracker, carm=carm)
+    errors = twin.scenario.errors
+    stage(
+        ("calibrating the C-arm (plate shots)" if errors.calibration else "the exact C-arm")
+        + (", registering the robot (hand-eye poses)" if errors.robot else ", the robot as built")
+    )
     t_setup = time.perf_counter()
     try:
         setup = prepare(twin)
@@ -182,9 +192,13 @@ def run_trial(
         twin.rng_surgeon,
     )
     surgeon.park()
+    stage("compiling the renderer and the fit (numba; cached after the first run)")
     twin.imager.warm_up()
     warm_recovery()
     result = TrialResult({}, twin, controller, setup, log.shots, shot_poses=log.poses)
+    stage(
+        f"imaging ({shots} shot{'s' if shots > 1 else ''}), recovering the holes, guiding, drilling"
+    )
     with twin.robot:
         _loop(twin, controller, surgeon, result)
     result.report = _report(result, method, log.recovery_ms, setup_ms, start)

@@ -63,8 +63,12 @@ def test_run_writes_the_report_and_prints_a_table_per_hole(tmp_path, capsys):
     assert main([*args, "--out", str(out)]) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["status"] == "guided" and len(report["holes"]) == 2
-    printed = capsys.readouterr().out
+    captured = capsys.readouterr()
+    printed = captured.out
     assert "status: guided" in printed and "distal_1" in printed and "distal_2" in printed
+    stages = [line for line in captured.err.splitlines() if line.startswith("distalnav run [")]
+    assert len(stages) == 4, captured.err  # scene, set-up, compile, imaging and guidance
+    assert "the exact C-arm" in stages[1] and "guiding" in stages[3]  # calibration is off
 
 
 @pytest.mark.parametrize(
