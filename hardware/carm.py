@@ -10,6 +10,7 @@ Shots are stamped on the session clock when they are taken from the source.
 
 from __future__ import annotations
 
+import logging
 import time
 from collections import deque
 from pathlib import Path
@@ -24,6 +25,8 @@ from hardware.interface import Clock, DeviceError, XrayShot
 from hardware.video import Source, open_capture, to_grey, to_uint16
 
 __all__ = ["DicomFolderImager", "VideoXrayImager"]
+
+log = logging.getLogger(__name__)
 
 
 class VideoXrayImager(ClosesOnExit):
@@ -88,6 +91,9 @@ class DicomFolderImager:
     for a new file to appear before raising DeviceError.  Stored values are scaled to uint16 by
     BitsStored; MONOCHROME1 (low = bright) is flipped to MONOCHROME2.  ``exposure`` holds what the
     header says of the technique: ``kvp``, ``mas``, ``ma``, ``exposure_time_ms``, ``sid_mm``.
+    A file that is not readable DICOM (a corrupt ``.dcm``, a note beside the shots) is skipped
+    once, with a warning naming it; one with no image (a DICOMDIR) once, with a note;
+    ``skipped`` lists (file name, why).
 
     Raises ImportError (with the install hint) if pydicom is missing, DeviceError if ``folder``
     is not a folder.
@@ -111,6 +117,7 @@ class DicomFolderImager:
         self.wait_s = wait_s
         self.poll_s = poll_s
         self._seen: set[Path] = set()
+        self.skipped: list[tuple[str, str]] = []
         self._pending: deque[tuple[np.ndarray, str, dict[str, float]]] = deque()
 
     def acquire(self) -> XrayShot:
@@ -133,10 +140,15 @@ class DicomFolderImager:
                 continue
             try:
                 ds = self._pydicom.dcmread(path, stop_before_pixels=True)
-            except Exception:
+            except Exception as err:  # pydicom raises many kinds for a file that is not DICOM
+                self._seen.add(path)
+                self.skipped.append((path.name, str(err)))
+                log.warning("dicom:%s: skipped, not readable DICOM: %s", path, err)
                 continue
             if not hasattr(ds, "Rows"):
                 self._seen.add(path)  # DICOM without an image (DICOMDIR, reports)
+                self.skipped.append((path.name, "no image in it"))
+                log.info("dicom:%s: skipped, no image in it", path)
                 continue
             headers.append((_instance(ds), path.name, path))
         for _, _, path in sorted(headers):

@@ -106,6 +106,28 @@ def test_dicom_folder(tmp_path, dicom):
         imager.acquire()
 
 
+def test_a_file_that_is_not_dicom_is_skipped_once_and_said(tmp_path, dicom, caplog):
+    """A corrupt .dcm (its preamble and prefix overwritten) and a note beside the shots: each
+    skipped with a warning naming it, once (not re-read on every scan), and listed in
+    ``skipped``; the good shot still comes."""
+    good = np.full((8, 8), 1000, np.uint16)
+    write_dicom(tmp_path / "good.dcm", good, instance=1)
+    write_dicom(tmp_path / "broken.dcm", good, instance=2)
+    data = (tmp_path / "broken.dcm").read_bytes()
+    (tmp_path / "broken.dcm").write_bytes(b"\xff" * 200 + data[200:])
+    (tmp_path / "notes.txt").write_text("not DICOM")
+    imager = DicomFolderImager(tmp_path)
+    with caplog.at_level("WARNING", logger="hardware.carm"):
+        np.testing.assert_array_equal(imager.acquire().image, to16(good))
+        with pytest.raises(DeviceError, match="no new DICOM shot"):
+            imager.acquire()
+    assert sorted(name for name, _ in imager.skipped) == ["broken.dcm", "notes.txt"]
+    warned = [r.getMessage() for r in caplog.records]
+    assert (
+        sum("broken.dcm" in m for m in warned) == 1 and sum("notes.txt" in m for m in warned) == 1
+    )
+
+
 def test_dicom_folder_waits_for_a_new_shot(tmp_path, dicom):
     imager = DicomFolderImager(tmp_path, wait_s=2.0, poll_s=0.01)
     image = np.full((8, 8), 1000, np.uint16)
