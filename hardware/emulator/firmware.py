@@ -45,6 +45,9 @@ Outgoing = tuple[int, Reply]
 """A reply and the seq it carries."""
 
 
+REPLY_BIT = 0x80  # types 0x81..0xFF go firmware to host (hardware.protocol.codes.MsgType)
+
+
 @dataclass(frozen=True)
 class FirmwareConfig:
     """Tunables of the emulated firmware.
@@ -125,6 +128,8 @@ class Firmware:
     def receive(self, frame: Frame, now_s: float) -> list[Outgoing]:
         """Handle one CRC-valid frame from the host; the replies to send, with their seqs."""
         self._last_rx_s = now_s  # any valid frame feeds the watchdog
+        if frame.type & REPLY_BIT:  # a firmware-to-host type: not a command, whatever its payload
+            return [(frame.seq, Nak(command=frame.type, reason=NakReason.UNKNOWN_TYPE))]
         try:
             message = decode_message(frame)
         except MessageError as err:

@@ -101,6 +101,14 @@ def test_refusals(robot):
     ]
     unknown = Frame(0x33, 78)
     assert [r for _, r in bench.fw.receive(unknown, bench.t)] == [Nak(0x33, NakReason.UNKNOWN_TYPE)]
+    # a reply-only type sent to the firmware is no command: UNKNOWN_TYPE, with or without the
+    # payload its reply would carry (it was BAD_PAYLOAD when the length did not match)
+    for reply_type in (MsgType.STATE, MsgType.ACK, MsgType.NAK, MsgType.VERSION, MsgType.FAULT):
+        for payload in (b"", b"\x00" * 3):
+            frame = Frame(reply_type, 79, payload)
+            assert [r for _, r in bench.fw.receive(frame, bench.t)] == [
+                Nak(reply_type, NakReason.UNKNOWN_TYPE)
+            ]
 
 
 def test_move_settles_and_reports(robot):
