@@ -202,7 +202,10 @@ class Firmware:
         measured = self.measured_counts()
         for i, (value, (lo, hi)) in enumerate(zip(measured, self.limits_counts, strict=True)):
             slack = self.config.settle_counts[i]
-            if not lo - slack <= value <= hi + slack and self.fault is Fault.NONE:
+            beyond = not lo - slack <= value <= hi + slack
+            # homing drives every joint to home, inside the limits: a joint found beyond one (a
+            # robot pushed there while off) is brought back, not faulted at every HOME's tick
+            if beyond and self.fault is Fault.NONE and not self.homing:
                 out += self._latch(Fault.LIMIT, i, now_s, f"{JOINT_NAMES[i]} at {value} counts")
         if self.target is not None:
             out += self._check_stall(measured, now_s)

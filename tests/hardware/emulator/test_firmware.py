@@ -111,6 +111,22 @@ def test_refusals(robot):
             ]
 
 
+def test_a_joint_beyond_its_limit_is_homed_back_not_faulted_at_every_home(robot):
+    """j3 starts 35 deg (limit 30): the first tick latches LIMIT; one HOME then brings it home
+    (homing checks no limit on the way), and a MOVE is accepted after."""
+    import math
+
+    bench = Bench(robot, FirstOrderJoints((0.0, 0.0, math.radians(35.0), 0.0)))
+    bench.send(GetState())  # arms the watchdog
+    (report,) = bench.run(0.002)
+    assert report.fault == Fault.LIMIT and report.joint == 2
+    assert bench.send(Home()) == [Ack(MsgType.HOME)]
+    assert bench.run(1.0) == []  # no fault on the way back
+    (state,) = bench.send(GetState())
+    assert state.homed and state.fault == Fault.NONE and abs(state.joints[2]) <= 5
+    assert bench.send(Move(target=(1_000, 0, 0, 0))) == [Ack(MsgType.MOVE)]
+
+
 def test_move_settles_and_reports(robot):
     bench = Bench(robot).homed()
     bench.send(Move(target=(10_000, -5_000, 100_000, -50_000)))
