@@ -10,7 +10,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede importing mujoco
 
 from models.config import ConfigError
-from models.scenario import load_scenario
+from models.scenario import load_scenario, parts
 from sim.outputs import check_out_dir, check_out_file, remove_stale
 from sim.procedure.methods import METHODS
 
@@ -73,6 +73,20 @@ def _parser() -> argparse.ArgumentParser:
         choices=(1, 2),
         default=1,
         help="views recovered together: 1, or 2 (the model method's two-shot fit; default 1)",
+    )
+    run.add_argument(
+        "--calibration",
+        type=Path,
+        metavar="FILE",
+        help="the C-arm calibration to use (a `distalnav calibrate` calibration.json) instead of "
+        "calibrating",
+    )
+    run.add_argument(
+        "--registration",
+        type=Path,
+        metavar="FILE",
+        help="the robot registration to use (a `distalnav register-robot` "
+        "robot_registration.json) instead of registering",
     )
     run.add_argument("--rerun", action="store_true", help="also write DIR/run.rrd")
     run.add_argument("--robot", default="sim", help="sim | serial:URL (%(default)s)")
@@ -145,12 +159,15 @@ def _calibrate(args: argparse.Namespace) -> int:
     from sim.reports import calibration_report, write_json
 
     check_out_dir(args.out)
+    scenario = load_scenario(args.scenario)
+    size = parts(scenario).carm.image_size_px
     try:
-        result, scores = run_calibration(load_scenario(args.scenario))
+        result, scores = run_calibration(scenario)
     except CalibrationError as exc:
         print(f"distalnav calibrate: refused: {exc}", file=sys.stderr)
         return 1
-    path = write_json(args.out / "calibration.json", calibration_report(result, scores))
+    report = calibration_report(result, scores, (size, size))
+    path = write_json(args.out / "calibration.json", report)
     print(
         f"reprojection RMS {result.calibration.reprojection_rms_px:.3f} px over "
         f"{result.n_points} points; focal error {scores['focal_error_pct']:.3f} %; "
@@ -175,6 +192,7 @@ def _run(args: argparse.Namespace) -> int:
         return 2
     overrides = {} if args.seed is None else {"seed": args.seed}
     scenario = load_scenario(args.scenario, **overrides)
+    given = _given_setup(args)
     check_out_dir(args.out)
     remove_stale(args.out / "report.json", args.out / "run.rrd")
     try:
@@ -186,6 +204,7 @@ def _run(args: argparse.Namespace) -> int:
             carm=args.carm,
             shots=args.shots,
             stage=_stage_printer("run"),
+            given=given,
         )
     except (ValueError, DeviceError, ImportError) as exc:
         print(f"distalnav run: {exc}", file=sys.stderr)
@@ -202,6 +221,21 @@ def _run(args: argparse.Namespace) -> int:
         print(f"distalnav run: refused: {result.report['refusal_reason']}", file=sys.stderr)
         return EXIT_REFUSED
     return 0
+
+
+def _given_setup(args: argparse.Namespace):
+    """The calibration and registration read from ``--calibration`` / ``--registration``."""
+    from sim.procedure.setup import GivenSetup
+    from sim.procedure.setup_files import load_imaging, load_registration
+
+    return GivenSetup(
+        imaging=None if args.calibration is None else load_imaging(args.calibration),
+        robot_marker_from_robot_base=(
+            None if args.registration is None else load_registration(args.registration)
+        ),
+        imaging_file=None if args.calibration is None else str(args.calibration),
+        registration_file=None if args.registration is None else str(args.registration),
+    )
 
 
 def _stage_printer(command: str):

@@ -38,11 +38,14 @@ def write_json(path: str | Path, report: dict) -> Path:
     return path
 
 
-def calibration_report(result, scores: dict) -> dict:
-    """``calibration.json``: what navigation estimated, and (sim only) its errors against truth."""
+def calibration_report(result, scores: dict, image_size_px: tuple[int, int]) -> dict:
+    """``calibration.json``: what navigation estimated (read back by
+    :func:`sim.procedure.setup_files.load_imaging`), and (sim only) its errors against truth.
+    ``image_size_px``: the shots' (width, height)."""
     cal = result.calibration
     return {
         "K": cal.K,
+        "image_size_px": list(image_size_px),
         "distortion": cal.distortion,
         "carm_marker_from_xray": result.carm_marker.carm_marker_from_xray,
         "tracker_from_xray": cal.tracker_from_xray,

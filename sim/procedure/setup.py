@@ -144,16 +144,33 @@ def preoperative_tool_curve():
     return curve
 
 
-def prepare(twin: Twin) -> RunSetup:
-    """Calibration and registration for ``twin``'s scenario.
+@dataclass(frozen=True)
+class GivenSetup:
+    """A calibration and a registration read from files (either may be None: done in the run);
+    the files' names go into the report's scores."""
+
+    imaging: ImagingSetup | None = None
+    robot_marker_from_robot_base: np.ndarray | None = None
+    imaging_file: str | None = None
+    registration_file: str | None = None
+
+
+def prepare(twin: Twin, given: GivenSetup | None = None) -> RunSetup:
+    """Calibration and registration for ``twin``'s scenario, or those ``given``.
 
     With the ``robot`` error source off the marker is mounted as designed (the twin zeroes the
     mounting error) and navigation is given that design."""
-    if twin.scenario.errors.calibration:
+    given = given or GivenSetup()
+    if given.imaging is not None:
+        imaging, cal_scores = given.imaging, {"from_file": given.imaging_file}
+    elif twin.scenario.errors.calibration:
         imaging, cal_scores = calibrate(twin.scenario)
     else:
         imaging, cal_scores = true_imaging(twin), {"exact": True}
-    if twin.scenario.errors.robot:
+    if given.robot_marker_from_robot_base is not None:
+        registration = given.robot_marker_from_robot_base
+        reg_scores = {"from_file": given.registration_file}
+    elif twin.scenario.errors.robot:
         registration, reg_scores = register(twin.scenario)
     else:
         registration = nominal_robot_marker_from_robot_base(twin.scene.parts.robot)

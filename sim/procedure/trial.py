@@ -26,7 +26,7 @@ from navigation.recovery import ImagingSetup, PairRecoverer, Recoverer, Recovery
 from navigation.recovery.model import warm_up as warm_recovery
 from sim.procedure.methods import recoverer_for
 from sim.procedure.scoring import HoleScore, score_hole
-from sim.procedure.setup import RunSetup, prepare
+from sim.procedure.setup import GivenSetup, RunSetup, prepare
 from sim.procedure.surgeon import Drilled, SimSurgeon
 from sim.procedure.twin import Twin
 from sim.xray.render import world_from_xray
@@ -146,22 +146,20 @@ def run_trial(
     carm: str = "sim",
     shots: int = 1,
     stage: Callable[[str], None] | None = None,
+    given: GivenSetup | None = None,
 ) -> TrialResult:
     """Run the procedure of ``scenario`` with recovery ``method`` (from ``shots`` views: 1, or 2
     recovered together); never raises for a refusal.  ``stage`` is told, in words, each stage as
-    it starts (the command line prints them)."""
+    it starts (the command line prints them); ``given``: a calibration and registration read
+    from files, used instead of the run's own."""
     stage = stage or (lambda _: None)
     start = time.perf_counter()
     stage("building the scene and opening the devices")
     twin = twin or Twin(scenario, seed, robot_url=robot_url, tracker=tracker, carm=carm)
-    errors = twin.scenario.errors
-    stage(
-        ("calibrating the C-arm (plate shots)" if errors.calibration else "the exact C-arm")
-        + (", registering the robot (hand-eye poses)" if errors.robot else ", the robot as built")
-    )
+    stage(_setup_words(twin.scenario, given or GivenSetup()))
     t_setup = time.perf_counter()
     try:
-        setup = prepare(twin)
+        setup = prepare(twin, given)
     except (CalibrationError, HandEyeError) as exc:  # no set-up: the run refuses, says why
         return _refused_setup(twin, method, str(exc), start)
     setup_ms = 1e3 * (time.perf_counter() - t_setup)
@@ -203,6 +201,19 @@ def run_trial(
         _loop(twin, controller, surgeon, result)
     result.report = _report(result, method, log.recovery_ms, setup_ms, start)
     return result
+
+
+def _setup_words(scenario: Scenario, given: GivenSetup) -> str:
+    errors = scenario.errors
+    if given.imaging is not None:
+        carm = f"the C-arm calibration of {given.imaging_file}"
+    else:
+        carm = "calibrating the C-arm (plate shots)" if errors.calibration else "the exact C-arm"
+    if given.robot_marker_from_robot_base is not None:
+        robot = f"the registration of {given.registration_file}"
+    else:
+        robot = "registering the robot (hand-eye poses)" if errors.robot else "the robot as built"
+    return f"{carm}, {robot}"
 
 
 def _refused_setup(twin: Twin, method: str, reason: str, start: float) -> TrialResult:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import mujoco
+import numpy as np
 import pytest
 
 from sim.cli import EXIT_REFUSED, main
@@ -28,14 +29,35 @@ def test_an_unknown_scenario_key_is_refused_by_name(tmp_path, capsys):
     assert not (tmp_path / "x.xml").exists()
 
 
-def test_calibrate_writes_the_calibration_and_its_figures(tmp_path):
-    assert main(["calibrate", "--out", str(tmp_path)]) == 0
-    report = json.loads((tmp_path / "calibration.json").read_text())
+def test_a_run_uses_the_calibration_and_registration_files_it_is_given(tmp_path, capsys):
+    """`calibrate` writes the calibration and its figures, `register-robot` the registration;
+    `run --calibration --registration` reads them back (the same K, pose and blur) and neither
+    calibrates nor registers (one test: the calibration costs seconds)."""
+    from sim.procedure.setup_files import load_imaging, load_registration
+
+    assert main(["calibrate", "--out", str(tmp_path / "cal")]) == 0
+    cal_file = tmp_path / "cal/calibration.json"
+    written = json.loads(cal_file.read_text())
     for key in ("K", "distortion", "carm_marker_from_xray", "reprojection_rms_px", "n_points"):
-        assert key in report
-    assert len(report["per_pose"]) == 8
-    assert report["reprojection_rms_px"] <= 0.3
-    assert report["n_points"] == sum(p["n_points"] for p in report["per_pose"])
+        assert key in written
+    assert len(written["per_pose"]) == 8
+    assert written["reprojection_rms_px"] <= 0.3
+    assert written["n_points"] == sum(p["n_points"] for p in written["per_pose"])
+    assert main(["register-robot", "--out", str(tmp_path / "reg")]) == 0
+    reg_file = tmp_path / "reg/robot_registration.json"
+    imaging = load_imaging(cal_file)
+    np.testing.assert_array_equal(imaging.K, written["K"])
+    assert imaging.size_px == (1024, 1024) and imaging.blur_sigma_px == written["blur_sigma_px"]
+    registration = load_registration(reg_file)
+    out = tmp_path / "run"
+    args = ["run", "--method", "oracle", "--out", str(out)]
+    assert main([*args, "--calibration", str(cal_file), "--registration", str(reg_file)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["calibration"] == {"from_file": str(cal_file)}
+    assert report["registration"] == {"from_file": str(reg_file)}
+    assert report["status"] == "guided"
+    assert f"the C-arm calibration of {cal_file}" in capsys.readouterr().err
+    assert registration.shape == (4, 4)
 
 
 def test_the_drr_bench_reports_its_medians():

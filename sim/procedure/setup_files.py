@@ -1,0 +1,83 @@
+"""A set-up read back from the files ``distalnav calibrate`` and ``distalnav register-robot``
+write (``calibration.json``, ``robot_registration.json``), so that runs and sweeps reuse one
+calibration and one registration instead of redoing them.  A file that lacks a field, or holds
+one of the wrong shape, is refused by name (``ConfigError``: the command exits 2).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from models.config import ConfigError
+from navigation.calibration.distortion import Distortion
+from navigation.geometry import check_transform
+from navigation.recovery import ImagingSetup
+
+__all__ = ["load_imaging", "load_registration"]
+
+
+def _read(path: Path) -> dict:
+    try:
+        value = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ConfigError(f"{path}: not readable JSON: {exc}") from None
+    if not isinstance(value, dict):
+        raise ConfigError(f"{path}: expected a JSON object")
+    return value
+
+
+def _array(data: dict, key: str, shape: tuple[int, ...], path: Path) -> np.ndarray:
+    try:
+        value = np.asarray(data[key], dtype=float)
+    except KeyError:
+        raise ConfigError(f"{path}: no {key!r}") from None
+    except (TypeError, ValueError):
+        raise ConfigError(f"{path}: {key!r} is not numbers") from None
+    if value.shape != shape or not np.all(np.isfinite(value)):
+        raise ConfigError(f"{path}: {key!r} must be {shape} finite numbers, got {value.shape}")
+    return value
+
+
+def _transform(data: dict, key: str, path: Path) -> np.ndarray:
+    value = _array(data, key, (4, 4), path)
+    try:
+        check_transform(value, key)
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    return value
+
+
+def load_imaging(path: str | Path) -> ImagingSetup:
+    """The C-arm calibration of ``calibration.json``: K (px), distortion, carm_marker_from_xray
+    (mm), the image size and the measured blur (px)."""
+    path = Path(path)
+    data = _read(path)
+    size = _array(data, "image_size_px", (2,), path)
+    distortion = data.get("distortion")
+    if not isinstance(distortion, dict):
+        raise ConfigError(f"{path}: no 'distortion' coefficients")
+    try:
+        distortion = Distortion(**distortion)
+    except TypeError as exc:
+        raise ConfigError(f"{path}: 'distortion': {exc}") from None
+    blur = data.get("blur_sigma_px")
+    if not isinstance(blur, int | float) or not blur > 0:
+        raise ConfigError(f"{path}: 'blur_sigma_px' must be a positive number, got {blur!r}")
+    return ImagingSetup(
+        _array(data, "K", (3, 3), path),
+        distortion,
+        _transform(data, "carm_marker_from_xray", path),
+        (int(size[0]), int(size[1])),
+        float(blur),
+    )
+
+
+def load_registration(path: str | Path) -> np.ndarray:
+    """``robot_marker_from_robot_base`` (4, 4, mm) of ``robot_registration.json``."""
+    path = Path(path)
+    return _transform(_read(path), "robot_marker_from_robot_base", path)
