@@ -110,6 +110,7 @@ class Firmware:
         self.laser_on = False
         self.homed = False
         self.homing = False
+        self._returning: set[int] = set()  # joints HOME found beyond a limit, on their way back
         self.estop_pressed = False
         self.fault = Fault.NONE
         self.fault_joint = NO_JOINT
@@ -171,6 +172,9 @@ class Firmware:
             self.fault, self.fault_joint = Fault.NONE, NO_JOINT
             self.laser_on = False
             self.homed, self.homing = False, True
+            self._returning = {
+                i for i, q in enumerate(self.measured_counts()) if self._beyond(i, q)
+            }
             self._set_target(self.config.home_counts, now_s)
             return Ack(command=t)
         if self.fault is not Fault.NONE:
@@ -200,12 +204,12 @@ class Firmware:
             detail = f"no frame from the host for {silence_ms:.1f} ms"
             out += self._latch(Fault.WATCHDOG, NO_JOINT, now_s, detail)
         measured = self.measured_counts()
-        for i, (value, (lo, hi)) in enumerate(zip(measured, self.limits_counts, strict=True)):
-            slack = self.config.settle_counts[i]
-            beyond = not lo - slack <= value <= hi + slack
-            # homing drives every joint to home, inside the limits: a joint found beyond one (a
-            # robot pushed there while off) is brought back, not faulted at every HOME's tick
-            if beyond and self.fault is Fault.NONE and not self.homing:
+        for i, value in enumerate(measured):
+            if not self._beyond(i, value):
+                self._returning.discard(i)  # back inside: checked again from now on
+            # a joint beyond its limit when HOME came (a robot pushed there while off) is let
+            # back inside; any other joint beyond a limit, homing or not, is a fault
+            elif self.fault is Fault.NONE and not (self.homing and i in self._returning):
                 out += self._latch(Fault.LIMIT, i, now_s, f"{JOINT_NAMES[i]} at {value} counts")
         if self.target is not None:
             out += self._check_stall(measured, now_s)
@@ -213,6 +217,12 @@ class Firmware:
             self.homing, self.homed = False, True
             self.events.append(FirmwareEvent(now_s, "homed", ""))
         return out
+
+    def _beyond(self, i: int, value: int) -> bool:
+        """Whether joint ``i`` at ``value`` counts is past its limits by more than its slack."""
+        lo, hi = self.limits_counts[i]
+        slack = self.config.settle_counts[i]
+        return not lo - slack <= value <= hi + slack
 
     def _check_stall(self, measured: Counts, now_s: float) -> list[Outgoing]:
         assert self.target is not None

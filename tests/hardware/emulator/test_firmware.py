@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from hardware.emulator import FirmwareConfig, FirstOrderJoints, StuckJoints
@@ -113,9 +115,7 @@ def test_refusals(robot):
 
 def test_a_joint_beyond_its_limit_is_homed_back_not_faulted_at_every_home(robot):
     """j3 starts 35 deg (limit 30): the first tick latches LIMIT; one HOME then brings it home
-    (homing checks no limit on the way), and a MOVE is accepted after."""
-    import math
-
+    (its limit unchecked until it is back inside), and a MOVE is accepted after."""
     bench = Bench(robot, FirstOrderJoints((0.0, 0.0, math.radians(35.0), 0.0)))
     bench.send(GetState())  # arms the watchdog
     (report,) = bench.run(0.002)
@@ -125,6 +125,17 @@ def test_a_joint_beyond_its_limit_is_homed_back_not_faulted_at_every_home(robot)
     (state,) = bench.send(GetState())
     assert state.homed and state.fault == Fault.NONE and abs(state.joints[2]) <= 5
     assert bench.send(Move(target=(1_000, 0, 0, 0))) == [Ack(MsgType.MOVE)]
+
+
+def test_a_joint_that_leaves_its_limits_while_homing_is_still_faulted(robot):
+    """Only a joint found beyond its limit at HOME is let back: one that was inside and is
+    pushed out while homing latches LIMIT."""
+    bench = Bench(robot)
+    bench.send(GetState())
+    assert bench.send(Home()) == [Ack(MsgType.HOME)]
+    bench.fw.joints._q[2] = math.radians(40.0)  # a runaway tilt joint, limit 30 deg
+    (report,) = bench.run(0.002)
+    assert report.fault == Fault.LIMIT and report.joint == 2
 
 
 def test_move_settles_and_reports(robot):
