@@ -92,8 +92,9 @@ class DicomFolderImager:
     BitsStored; MONOCHROME1 (low = bright) is flipped to MONOCHROME2.  ``exposure`` holds what the
     header says of the technique: ``kvp``, ``mas``, ``ma``, ``exposure_time_ms``, ``sid_mm``.
     A file that is not readable DICOM (a corrupt ``.dcm``, a note beside the shots) is skipped
-    once, with a warning naming it; one with no image (a DICOMDIR) once, with a note;
-    ``skipped`` lists (file name, why).
+    with a warning naming it, and read again only once it has changed (a file still being
+    copied in); one with no image (a DICOMDIR) is skipped once, with a note; ``skipped`` lists
+    (file name, why).
 
     Raises ImportError (with the install hint) if pydicom is missing, DeviceError if ``folder``
     is not a folder.
@@ -118,6 +119,7 @@ class DicomFolderImager:
         self.poll_s = poll_s
         self._seen: set[Path] = set()
         self.skipped: list[tuple[str, str]] = []
+        self._unreadable: dict[Path, tuple[int, int]] = {}
         self._pending: deque[tuple[np.ndarray, str, dict[str, float]]] = deque()
 
     def acquire(self) -> XrayShot:
@@ -138,10 +140,13 @@ class DicomFolderImager:
         for path in sorted(p for p in self.folder.iterdir() if p.is_file()):
             if path in self._seen:
                 continue
+            stamp = _stamp(path)
+            if self._unreadable.get(path) == stamp:
+                continue  # unreadable and unchanged since: said once already
             try:
                 ds = self._pydicom.dcmread(path, stop_before_pixels=True)
             except Exception as err:  # pydicom raises many kinds for a file that is not DICOM
-                self._seen.add(path)
+                self._unreadable[path] = stamp  # read again if it changes (a copy in progress)
                 self.skipped.append((path.name, str(err)))
                 log.warning("dicom:%s: skipped, not readable DICOM: %s", path, err)
                 continue
@@ -177,6 +182,12 @@ class DicomFolderImager:
             name = f"dicom:{path.name}" + (f"#{i}" if len(frames) > 1 else "")
             shots.append((image, name, dict(exposure)))
         return shots
+
+
+def _stamp(path: Path) -> tuple[int, int]:
+    """(size in bytes, modification time in ns): what changes while a file is being written."""
+    stat = path.stat()
+    return stat.st_size, stat.st_mtime_ns
 
 
 def _instance(ds: Any) -> int:

@@ -126,6 +126,8 @@ def test_a_file_that_is_not_dicom_is_skipped_once_and_said(tmp_path, dicom, capl
     assert (
         sum("broken.dcm" in m for m in warned) == 1 and sum("notes.txt" in m for m in warned) == 1
     )
+    write_dicom(tmp_path / "broken.dcm", good, instance=2)  # the copy completes: read after all
+    np.testing.assert_array_equal(imager.acquire().image, to16(good))
 
 
 def test_dicom_folder_waits_for_a_new_shot(tmp_path, dicom):
