@@ -48,7 +48,8 @@ _PORT_ERRORS = (serial.SerialException, OSError, ValueError, TypeError, Attribut
 
 
 def _no_delay(port: serial.SerialBase) -> None:
-    """``TCP_NODELAY`` on a ``socket://`` port (pyserial keeps the socket as ``_socket``)."""
+    """``TCP_NODELAY`` on a ``socket://`` port.  pyserial's socket handler offers no public
+    access to its socket: it is the handler's ``_socket`` (pyserial 3.x), read here only."""
     sock = getattr(port, "_socket", None)
     if isinstance(sock, socket.socket):
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
@@ -107,9 +108,13 @@ class Link:
                 write_timeout=self.write_timeout_s,
             )
             port.reset_input_buffer()
-            _no_delay(port)
         except _PORT_ERRORS as err:
             raise DeviceError(f"robot port {self.url}: cannot open: {err}") from None
+        try:
+            _no_delay(port)
+        except OSError as err:
+            port.close()
+            raise DeviceError(f"robot port {self.url}: cannot set TCP_NODELAY: {err}") from None
         self._port, self.lost = port, None
         self._deframer = Deframer()
         self._write(DELIMITER)  # ends whatever partial frame the firmware holds
