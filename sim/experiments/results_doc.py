@@ -55,12 +55,17 @@ def sweep_section(folder: Path) -> tuple[str, str]:
     summary_md = (folder / "summary.md").read_text()
     meta = _read_json(folder / "sweep.json", "the sweep's manifest")
     summary = _read_json(folder / "summary.json", "the sweep's summary")
-    name = meta["config"]["name"]
+    config = meta["config"]
+    name = config["name"]
     planned, rows = summary.get("trials_planned"), summary.get("rows")
     tables = summary_md.split("## Plots")[0].strip()
     tables = re.sub(r"^# Sweep", "### Sweep", tables, count=1, flags=re.MULTILINE)
-    trials = f" --trials {planned}" if planned is not None else ""
-    command = f"distalnav sweep --config sim/experiments/{name}.toml{trials} --out {folder}"
+    command = f"distalnav sweep --config sim/experiments/{name}.toml"
+    if config.get("trials") is not None:  # cases, as --trials counts them
+        command += f" --trials {config['trials']}"
+    if len(config.get("methods", ())) == 1:
+        command += f" --method {config['methods'][0]}"
+    command += f" --out {folder}"
     if planned is not None and rows is not None and rows < planned:
         tables = (
             f"**Partial: {rows} of {planned} trials** (interrupted; `{command} --resume` "

@@ -27,7 +27,8 @@ def test_update_from_a_sweep_folder_and_a_bench_file(tmp_path):
     (sweep / "summary.md").write_text(
         "# Sweep `smoke`\n\n| a |\n| --- |\n| 1 |\n\n## Plots\n![x](x.png)\n"
     )
-    (sweep / "sweep.json").write_text(json.dumps({"config": {"name": "smoke"}}))
+    config = {"name": "smoke", "trials": 4, "methods": ["model", "oracle"]}
+    (sweep / "sweep.json").write_text(json.dumps({"config": config}))
     (sweep / "summary.json").write_text(json.dumps({"trials_planned": 8, "rows": 8}))
     bench = tmp_path / "bench.json"
     bench.write_text(json.dumps({"drr_1024_median_ms": 43.91, "drr_repeats": 30}))
@@ -37,14 +38,15 @@ def test_update_from_a_sweep_folder_and_a_bench_file(tmp_path):
     assert "### Sweep `smoke`" in text and "![x]" not in text
     assert "| `drr_1024_median_ms` | 43.91 |" in text and "hand-written text" in text
     assert bench_section(bench)[0] == "bench-bench"
-    assert "--config sim/experiments/smoke.toml --trials 8 --out" in text
+    assert "--config sim/experiments/smoke.toml --trials 4 --out" in text  # cases, not 4 x 2
     assert "Partial" not in text
 
 
 def _sweep(folder, planned: int, rows: int):
     folder.mkdir()
     (folder / "summary.md").write_text("# Sweep `smoke`\n\n| a |\n| --- |\n| 1 |\n")
-    (folder / "sweep.json").write_text(json.dumps({"config": {"name": "smoke"}}))
+    config = {"name": "smoke", "trials": planned, "methods": ["oracle"]}
+    (folder / "sweep.json").write_text(json.dumps({"config": config}))
     (folder / "summary.json").write_text(json.dumps({"trials_planned": planned, "rows": rows}))
     return folder
 
@@ -52,7 +54,7 @@ def _sweep(folder, planned: int, rows: int):
 def test_an_interrupted_sweep_is_marked_partial_with_its_resume(tmp_path):
     _, body = sweep_section(_sweep(tmp_path / "smoke", planned=8, rows=3))
     assert body.startswith("**Partial: 3 of 8 trials**")
-    assert "--trials 8 --out" in body and "--resume" in body
+    assert "--trials 8 --method oracle --out" in body and "--resume" in body
 
 
 @pytest.mark.parametrize("what", ["missing sweep", "bad bench", "bench list"])
