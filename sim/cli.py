@@ -15,7 +15,7 @@ from sim.outputs import check_out_dir, check_out_file, remove_stale
 from sim.procedure.methods import METHODS
 
 BENCH_NAMES = ("drr", "tracking", "calibration", "recovery", "loop")
-EXIT_REFUSED = 3  # `run` exit code when navigation refused to guide (0: guided, 2: bad input)
+EXIT_REFUSED = 3  # navigation refused: `run` to guide, `calibrate` the calibration
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,8 +37,9 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="distalnav",
         description=__doc__,
-        epilog=f"exit codes: 0 done, 2 bad input or device error, {EXIT_REFUSED} run refused to "
-        "guide (report.json says why)",
+        epilog=f"exit codes: 0 done; 2 a bad argument, scenario or output path (before any work) "
+        f"or a device that fails; {EXIT_REFUSED} refused (run: to guide, report.json says why; "
+        "calibrate: the calibration); 130 a sweep interrupted",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     scene = sub.add_parser("scene", help="build a scenario's MuJoCo scene and export its MJCF")
@@ -159,13 +160,14 @@ def _calibrate(args: argparse.Namespace) -> int:
     from sim.reports import calibration_report, write_json
 
     check_out_dir(args.out)
+    remove_stale(args.out / "calibration.json")
     scenario = load_scenario(args.scenario)
     size = parts(scenario).carm.image_size_px
     try:
         result, scores = run_calibration(scenario)
     except CalibrationError as exc:
         print(f"distalnav calibrate: refused: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_REFUSED
     report = calibration_report(result, scores, (size, size))
     path = write_json(args.out / "calibration.json", report)
     print(
@@ -192,7 +194,7 @@ def _run(args: argparse.Namespace) -> int:
         return 2
     overrides = {} if args.seed is None else {"seed": args.seed}
     scenario = load_scenario(args.scenario, **overrides)
-    given = _given_setup(args)
+    given = _given_setup(args, parts(scenario).carm.image_size_px)
     check_out_dir(args.out)
     remove_stale(args.out / "report.json", args.out / "run.rrd")
     try:
@@ -223,13 +225,21 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _given_setup(args: argparse.Namespace):
-    """The calibration and registration read from ``--calibration`` / ``--registration``."""
+def _given_setup(args: argparse.Namespace, image_px: int):
+    """The calibration and registration read from ``--calibration`` / ``--registration``; a
+    calibration of another image size than the scenario's C-arm (``image_px`` square) is
+    refused before any work."""
     from sim.procedure.setup import GivenSetup
     from sim.procedure.setup_files import load_imaging, load_registration
 
+    imaging = None if args.calibration is None else load_imaging(args.calibration)
+    if imaging is not None and tuple(imaging.size_px) != (image_px, image_px):
+        raise ConfigError(
+            f"--calibration {args.calibration}: calibrated for {imaging.size_px[0]}x"
+            f"{imaging.size_px[1]} px shots, the scenario's C-arm takes {image_px}x{image_px}"
+        )
     return GivenSetup(
-        imaging=None if args.calibration is None else load_imaging(args.calibration),
+        imaging=imaging,
         robot_marker_from_robot_base=(
             None if args.registration is None else load_registration(args.registration)
         ),

@@ -1,7 +1,8 @@
 """A set-up read back from the files ``distalnav calibrate`` and ``distalnav register-robot``
-write (``calibration.json``, ``robot_registration.json``), so that runs and sweeps reuse one
-calibration and one registration instead of redoing them.  A file that lacks a field, or holds
-one of the wrong shape, is refused by name (``ConfigError``: the command exits 2).
+write (``calibration.json``, ``robot_registration.json``), so that runs reuse one calibration
+and one registration instead of redoing them (``distalnav run --calibration F --registration
+F``).  A file that lacks a field, or holds one of the wrong shape, is refused by name
+(``ConfigError``: the command exits 2).
 """
 
 from __future__ import annotations
@@ -38,8 +39,10 @@ def _array(data: dict, key: str, shape: tuple[int, ...], path: Path) -> np.ndarr
         raise ConfigError(f"{path}: no {key!r}") from None
     except (TypeError, ValueError):
         raise ConfigError(f"{path}: {key!r} is not numbers") from None
-    if value.shape != shape or not np.all(np.isfinite(value)):
-        raise ConfigError(f"{path}: {key!r} must be {shape} finite numbers, got {value.shape}")
+    if value.shape != shape:
+        raise ConfigError(f"{path}: {key!r} must be {shape} numbers, got shape {value.shape}")
+    if not np.all(np.isfinite(value)):
+        raise ConfigError(f"{path}: {key!r} holds a value that is not finite")
     return value
 
 
@@ -58,18 +61,25 @@ def load_imaging(path: str | Path) -> ImagingSetup:
     path = Path(path)
     data = _read(path)
     size = _array(data, "image_size_px", (2,), path)
+    if np.any(size < 1) or np.any(size != np.round(size)):
+        raise ConfigError(f"{path}: 'image_size_px' must be two positive whole numbers")
+    K = _array(data, "K", (3, 3), path)
+    if not (K[0, 0] > 0 and K[1, 1] > 0 and np.allclose(K[2], [0.0, 0.0, 1.0])):
+        raise ConfigError(
+            f"{path}: 'K' is no camera matrix (positive focal lengths, last row 0 0 1)"
+        )
     distortion = data.get("distortion")
     if not isinstance(distortion, dict):
         raise ConfigError(f"{path}: no 'distortion' coefficients")
     try:
         distortion = Distortion(**distortion)
-    except TypeError as exc:
+    except (TypeError, ValueError) as exc:
         raise ConfigError(f"{path}: 'distortion': {exc}") from None
     blur = data.get("blur_sigma_px")
     if not isinstance(blur, int | float) or not blur > 0:
         raise ConfigError(f"{path}: 'blur_sigma_px' must be a positive number, got {blur!r}")
     return ImagingSetup(
-        _array(data, "K", (3, 3), path),
+        K,
         distortion,
         _transform(data, "carm_marker_from_xray", path),
         (int(size[0]), int(size[1])),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -48,7 +49,8 @@ def test_a_run_uses_the_calibration_and_registration_files_it_is_given(tmp_path,
     imaging = load_imaging(cal_file)
     np.testing.assert_array_equal(imaging.K, written["K"])
     assert imaging.size_px == (1024, 1024) and imaging.blur_sigma_px == written["blur_sigma_px"]
-    registration = load_registration(reg_file)
+    written_reg = json.loads(reg_file.read_text())["robot_marker_from_robot_base"]
+    np.testing.assert_array_equal(load_registration(reg_file), written_reg)
     out = tmp_path / "run"
     args = ["run", "--method", "oracle", "--out", str(out)]
     assert main([*args, "--calibration", str(cal_file), "--registration", str(reg_file)]) == 0
@@ -57,7 +59,6 @@ def test_a_run_uses_the_calibration_and_registration_files_it_is_given(tmp_path,
     assert report["registration"] == {"from_file": str(reg_file)}
     assert report["status"] == "guided"
     assert f"the C-arm calibration of {cal_file}" in capsys.readouterr().err
-    assert registration.shape == (4, 4)
 
 
 def test_the_drr_bench_reports_its_medians():
@@ -129,7 +130,7 @@ def test_a_refused_run_exits_3_and_replaces_an_earlier_report(tmp_path, capsys):
         ["run", "--out", "{file}"],
         ["calibrate", "--out", "{file}"],
         ["register-robot", "--out", "{file}"],
-        ["sweep", "--config", "sim/experiments/smoke.toml", "--out", "{file}"],
+        ["sweep", "--config", "{repo}/sim/experiments/smoke.toml", "--out", "{file}"],
         ["scene", "--mjcf", "{dir}"],
         ["bench", "drr", "--json", "{dir}"],
         ["bench", "drr", "--json", "{file}/x.json"],
@@ -142,7 +143,8 @@ def test_an_output_path_that_cannot_take_the_output_fails_at_once(tmp_path, caps
     option named, before any work (each of these would take seconds to minutes)."""
     a_file = tmp_path / "taken"
     a_file.write_text("not a folder")
-    args = [part.format(file=a_file, dir=tmp_path) for part in command]
+    repo = Path(__file__).parents[2]
+    args = [part.format(file=a_file, dir=tmp_path, repo=repo) for part in command]
     assert main(args) == 2
     err = capsys.readouterr().err
     assert any(flag in err for flag in ("--out", "--mjcf", "--json")), err
@@ -168,4 +170,4 @@ def test_help_shows_the_defaults(capsys, command, shown):
 def test_help_gives_the_exit_codes(capsys):
     with pytest.raises(SystemExit):
         main(["--help"])
-    assert f"{EXIT_REFUSED} run refused" in " ".join(capsys.readouterr().out.split())
+    assert f"{EXIT_REFUSED} refused (run: to guide" in " ".join(capsys.readouterr().out.split())

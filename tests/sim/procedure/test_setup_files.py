@@ -56,3 +56,19 @@ def test_a_missing_field_or_file_is_refused_by_name(tmp_path):
     (tmp_path / "reg.json").write_text("[1, 2]")
     with pytest.raises(ConfigError, match="expected a JSON object"):
         load_registration(tmp_path / "reg.json")
+
+
+def test_prepare_uses_the_given_calibration_and_registration_as_they_are(tmp_path):
+    from models.scenario import load_scenario
+    from sim.procedure.setup import GivenSetup, prepare
+    from sim.procedure.twin import Twin
+
+    imaging = load_imaging(_write(tmp_path, GOOD))
+    registration = np.eye(4)
+    registration[:3, 3] = [10.0, -20.0, 30.0]
+    given = GivenSetup(imaging, registration, "cal.json", "reg.json")
+    setup = prepare(Twin(load_scenario()), given)
+    assert setup.imaging is imaging
+    np.testing.assert_array_equal(setup.robot_marker_from_robot_base, registration)
+    assert setup.calibration_scores == {"from_file": "cal.json"}
+    assert setup.registration_scores == {"from_file": "reg.json"}
