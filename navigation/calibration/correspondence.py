@@ -1,6 +1,7 @@
 """Which plate bead is which detection: the plate-to-image homography from its large beads.
 
-The large beads (on our plate (0, 0), (0, 1), (1, 0) and (4, 3)) break every symmetry of the grid,
+The large beads (on our plate, row and column, (0, 0), (0, 1), (2, 2), (3, 2) and (4, 4)) break every
+symmetry of the grid,
 the mirror of a view from the plate's back included.  The detections are split by diameter into
 small and large; every injective assignment of the detected large beads (3 or more) to the
 plate's large beads is a hypothesis.  Its first transform is the exact one through the large beads

@@ -17,6 +17,8 @@ from pathlib import Path
 from sim.outputs import check_out_file
 from sim.procedure.methods import METHODS, ORACLE
 
+MAX_DEFORMATION_SD = 3.5  # Krettek's dorsal -7.8 +- 3.5 x 5.8 mm stays within the nail's +-30 mm
+
 # the oracle reads a closed-loop twin's truth; the experiments have shots, not a twin
 SHOT_METHODS = tuple(m for m in METHODS if m != ORACLE)
 FIGURES = ("angle_mean_deg", "angle_p95_deg", "position_mean_mm", "position_p95_mm")
@@ -81,8 +83,11 @@ def run_recovery_command(args: argparse.Namespace) -> int:
     if args.shots < 1:
         return _bad(f"--shots {args.shots}: must be at least 1")
     check_out_file(args.json, "--json")
-    if args.deformation_sd is not None and not args.deformation_sd > 0:
-        return _bad(f"--deformation-sd {args.deformation_sd}: must be positive")
+    if args.deformation_sd is not None and not 0 < args.deformation_sd <= MAX_DEFORMATION_SD:
+        return _bad(
+            f"--deformation-sd {args.deformation_sd}: must be in (0, {MAX_DEFORMATION_SD}] (past "
+            "that the dorsal bend leaves the nail's +-30 mm range)"
+        )
     if args.deformation_sd is not None and args.two_shot:
         return _bad("--deformation-sd: not with --two-shot")
     base = load_scenario(args.scenario)

@@ -77,13 +77,14 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     config = config.with_changes(**changes)
     if args.workers < 0:
         raise ConfigError(f"--workers {args.workers}: must be 0 (this process) or more")
-    cores = os.cpu_count() or 1
-    if args.workers > MAX_WORKERS_PER_CORE * cores:
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    cores = cores or 1
+    if args.scheduler is None and args.workers > MAX_WORKERS_PER_CORE * cores:
         raise ConfigError(
             f"--workers {args.workers}: more than {MAX_WORKERS_PER_CORE} per core on this "
             f"machine's {cores} (each is a process with its own scene and renderer)"
         )
-    if args.workers > cores:
+    if args.scheduler is None and args.workers > cores:
         print(
             f"distalnav sweep: --workers {args.workers} on {cores} cores: the trials share cores",
             file=sys.stderr,

@@ -78,6 +78,11 @@ class Workers:
         return max(1, self.workers)
 
     @property
+    def in_process(self) -> bool:
+        """True for ``workers = 0``: each trial runs when it is submitted, in this process."""
+        return self.scheduler is None and self.workers == 0
+
+    @property
     def can_restart(self) -> bool:
         """True for the local pool, which a crashed worker breaks for good."""
         return self._client is None

@@ -110,7 +110,9 @@ def _label(workers: int, scheduler: str | None) -> str:
 
 def _rows(pool: Workers, specs: Iterator[TrialSpec], stop_after: int | None) -> Iterator[dict]:
     """Rows as trials finish, keeping ``2 x slots`` in flight."""
-    window = 2 * pool.slots
+    # in this process a submit runs the trial at once: one at a time, so each row is written
+    # before the next trial starts (an interrupt then loses only the trial it stops)
+    window = 1 if pool.in_process else 2 * pool.slots
     if stop_after is not None:
         window = min(window, max(1, stop_after))
     in_flight: dict[cf.Future, TrialSpec] = {}
