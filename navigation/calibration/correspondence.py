@@ -1,22 +1,21 @@
 """Which plate bead is which detection: the plate-to-image homography from its large beads.
 
-The large beads (on our plate, row and column, (0, 0), (0, 1), (2, 2), (3, 2) and (4, 4)) break every
-symmetry of the grid,
-the mirror of a view from the plate's back included.  The detections are split by diameter into
-small and large; every injective assignment of the detected large beads (3 or more) to the
-plate's large beads is a hypothesis.  Its first transform is the exact one through the large beads
-(a homography from 4, an affine map from 3; both may mirror), which predicts all beads; a bead is
-matched to the detection of its size class nearest its prediction within 0.3 of the local pitch
-in pixels, the homography is refitted to all matches (``cv2.findHomography``) and the matching
-repeated until it settles.  The hypothesis with the most matches, then the lowest residual, wins;
-a runner-up with a different labelling as good as the winner makes the view ambiguous.
-With 5 or more large beads, an assignment whose least-squares homography leaves the large beads
-an RMS residual above ``max_residual_px * sqrt(n_beads / n_large)`` is not tried: a labelling
-that matches every large detection so cannot pass the residual check (its RMS over at most
-``n_beads`` beads would exceed ``max_residual_px``).  On the default plate's shots this takes a
-shot from 0.31 to 0.12 s on this machine, with the same answer.  A large blob that is no bead
-(the exhaustive search found no labelling around one either) is refused.
-The image-intensifier distortion is not modelled here: the homography's residual includes it.
+The large beads (on our plate, row and column, (0, 0), (0, 1), (2, 2), (3, 2) and (4, 4)) break
+every symmetry of the grid, the mirror of a view from the plate's back included. The detections are
+split by diameter into small and large; every injective assignment of the detected large beads (3 or
+more) to the plate's large beads is a hypothesis. Its first transform is the exact one through the
+large beads (a homography from 4, an affine map from 3; both may mirror), which predicts all beads;
+a bead is matched to the detection of its size class nearest its prediction within 0.3 of the local
+pitch in pixels, the homography is refitted to all matches (``cv2.findHomography``) and the matching
+repeated until it settles. The hypothesis with the most matches, then the lowest residual, wins; a
+runner-up with a different labelling as good as the winner makes the view ambiguous. With 5 or more
+large beads, an assignment whose least-squares homography leaves the large beads an RMS residual
+above ``max_residual_px * sqrt(n_beads / n_large)`` is not tried: a labelling that matches every
+large detection so cannot pass the residual check (its RMS over at most ``n_beads`` beads would
+exceed ``max_residual_px``). On the default plate's shots this takes a shot from 0.31 to 0.12 s on
+this machine, with the same answer. A large blob that is no bead (the exhaustive search found no
+labelling around one either) is refused. The image-intensifier distortion is not modelled here: the
+homography's residual includes it.
 """
 
 from __future__ import annotations
