@@ -33,8 +33,12 @@ lint: $(VENV)/.installed-test
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
+# One compute thread per test worker: two workers already fill this project's two cores, and
+# OpenBLAS's and numba's extra threads only spin against each other (186 s against 198 s here).
+THREADS_1 := OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 NUMBA_NUM_THREADS=1
+
 test: lint
-	$(BIN)/python -m pytest -q
+	$(THREADS_1) $(BIN)/python -m pytest -q
 
 test-slow: $(VENV)/.installed-test
 	$(BIN)/python -m pytest -q -s -m slow

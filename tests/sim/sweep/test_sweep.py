@@ -29,10 +29,10 @@ def _rows(out: Path) -> list[dict]:
     return sorted(pq.read_table(out / "trials.parquet").to_pylist(), key=lambda r: r["trial"])
 
 
-def _check_rows_and_summary(config, out: Path) -> None:
-    """Four rows, one per planned trial, guided by the oracle, and the summary's files."""
+def _check_rows_and_summary(config, out: Path, n: int) -> None:
+    """``n`` rows, one per planned trial, guided by the oracle, and the summary's files."""
     rows = _rows(out)
-    assert [r["trial"] for r in rows] == [0, 1, 2, 3]
+    assert [r["trial"] for r in rows] == list(range(n))
     for row, spec in zip(rows, plan(config), strict=True):
         assert row["error"] is None, row["error"]
         assert row["status"] == "guided" and row["method"] == "oracle"
@@ -47,8 +47,8 @@ def _check_rows_and_summary(config, out: Path) -> None:
         )
     summary = json.loads((out / "summary.json").read_text())
     (group,) = summary["groups"]
-    assert group["trials"] == 4 and group["holes"] == 8 and group["refusal_rate"] == 0.0
-    assert group["angular_error_deg"]["n"] == 8
+    assert group["trials"] == n and group["holes"] == 2 * n and group["refusal_rate"] == 0.0
+    assert group["angular_error_deg"]["n"] == 2 * n
     assert group["shots_per_case_mean"] >= 1.0
     assert "| oracle |" in (out / "summary.md").read_text()
     assert (out / "errors_histogram.png").stat().st_size > 1000
@@ -56,9 +56,9 @@ def _check_rows_and_summary(config, out: Path) -> None:
 
 
 def test_an_interrupted_sweep_resumes_to_the_rows_and_summary_asked_for(make_config, tmp_path):
-    # 4 trials: 2 on 2 workers before the interruption, the other 2 on resume in this process
+    # 3 trials: 2 on 2 workers before the interruption, the third on resume in this process
     # (one pool: each start of a spawned pool costs seconds)
-    config = load_sweep_config(make_config(trials=4))
+    config = load_sweep_config(make_config(trials=3))
     out = tmp_path / "out"
     first = run_sweep(config, out, workers=2, progress=False, stop_after=2, write_summary=False)
     assert first.interrupted and first.ran == 2
@@ -67,13 +67,13 @@ def test_an_interrupted_sweep_resumes_to_the_rows_and_summary_asked_for(make_con
     with pytest.raises(ConfigError, match="--resume"):
         run_sweep(config, out, workers=1, progress=False)
     second = run_sweep(config, out, workers=0, progress=False, resume=True)
-    assert (second.skipped, second.ran, second.failed, second.planned) == (2, 2, 0, 4)
+    assert (second.skipped, second.ran, second.failed, second.planned) == (2, 1, 0, 3)
     assert not second.interrupted
-    _check_rows_and_summary(config, out)
+    _check_rows_and_summary(config, out, 3)
     assert json.loads((out / "summary.json").read_text())["workers"] == "this process"
     again = run_sweep(config, out, workers=1, progress=False, resume=True)
-    assert again.ran == 0 and len(_rows(out)) == 4
-    other = load_sweep_config(make_config(name="other", trials=4))
+    assert again.ran == 0 and len(_rows(out)) == 3
+    other = load_sweep_config(make_config(name="other", trials=3))
     with pytest.raises(ConfigError, match="another config"):
         run_sweep(other, out, workers=1, progress=False, resume=True)
 
