@@ -1,4 +1,5 @@
-"""Reports as JSON: arrays become lists, and files land where they are asked for."""
+"""Reports as JSON: arrays become lists, files land where they are asked for (atomically), and
+JSON objects are read back with an error that names the file."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from models.config import ConfigError
 
 
 def to_jsonable(value: Any) -> Any:
@@ -25,6 +28,22 @@ def to_jsonable(value: Any) -> Any:
         return [to_jsonable(v) for v in value]
     if isinstance(value, float) and not np.isfinite(value):
         return None
+    return value
+
+
+def read_json_object(path: str | Path, what: str | None = None) -> dict:
+    """The JSON object in ``path``, or ``ConfigError`` naming the file (and ``what`` it should
+    have been) when it is missing, unreadable or not an object."""
+    path = Path(path)
+    of = f" ({what})" if what else ""
+    try:
+        value = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file{of}") from None
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ConfigError(f"{path}: not readable JSON{of}: {exc}") from None
+    if not isinstance(value, dict):
+        raise ConfigError(f"{path}: expected a JSON object{of}")
     return value
 
 

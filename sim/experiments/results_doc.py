@@ -12,11 +12,11 @@ marked partial in its section, with the ``--resume`` that finishes it.
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 
 from models.config import ConfigError
+from sim.reports import read_json_object
 
 DEFAULT_DOC = Path("docs/results.md")
 
@@ -35,26 +35,14 @@ def splice(doc: str, name: str, body: str) -> str:
     return doc.rstrip("\n") + "\n\n" + block + "\n"
 
 
-def _read_json(path: Path, what: str) -> dict:
-    try:
-        value = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such file ({what})") from None
-    except (OSError, json.JSONDecodeError) as exc:
-        raise ConfigError(f"{path}: not readable JSON ({what}): {exc}") from None
-    if not isinstance(value, dict):
-        raise ConfigError(f"{path}: expected a JSON object ({what})")
-    return value
-
-
 def sweep_section(folder: Path) -> tuple[str, str]:
     """(name, markdown) of a sweep folder: its summary tables and the command; a sweep whose rows
     fall short of its plan is marked partial."""
     if not (folder / "summary.md").is_file():
         raise ConfigError(f"{folder}: not a finished sweep folder (no summary.md)")
     summary_md = (folder / "summary.md").read_text()
-    meta = _read_json(folder / "sweep.json", "the sweep's manifest")
-    summary = _read_json(folder / "summary.json", "the sweep's summary")
+    meta = read_json_object(folder / "sweep.json", "the sweep's manifest")
+    summary = read_json_object(folder / "summary.json", "the sweep's summary")
     config = meta["config"]
     name = config["name"]
     planned, rows = summary.get("trials_planned"), summary.get("rows")
@@ -76,7 +64,7 @@ def sweep_section(folder: Path) -> tuple[str, str]:
 
 def bench_section(path: Path) -> tuple[str, str]:
     """(name, markdown) of a ``distalnav bench ... --json FILE`` output."""
-    figures = _read_json(path, "a bench's figures")
+    figures = read_json_object(path, "a bench's figures")
     rows = ["| figure | value |", "| --- | --- |"]
     for key, value in figures.items():
         shown = f"{value:.4g}" if isinstance(value, float) else str(value)

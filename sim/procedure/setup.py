@@ -147,7 +147,7 @@ def preoperative_tool_curve():
 @dataclass(frozen=True)
 class GivenSetup:
     """A calibration and a registration read from files (either may be None: done in the run);
-    the files' names go into the report's scores."""
+    the files' names go into the report's scores.  ``robot_marker_from_robot_base``: (4, 4), mm."""
 
     imaging: ImagingSetup | None = None
     robot_marker_from_robot_base: np.ndarray | None = None

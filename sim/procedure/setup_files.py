@@ -7,7 +7,6 @@ F``).  A file that lacks a field, or holds one of the wrong shape, is refused by
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -16,20 +15,9 @@ from models.config import ConfigError
 from navigation.calibration.distortion import Distortion
 from navigation.geometry import check_transform
 from navigation.recovery import ImagingSetup
+from sim.reports import read_json_object
 
 __all__ = ["load_imaging", "load_registration"]
-
-
-def _read(path: Path) -> dict:
-    try:
-        value = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such file") from None
-    except (OSError, json.JSONDecodeError) as exc:
-        raise ConfigError(f"{path}: not readable JSON: {exc}") from None
-    if not isinstance(value, dict):
-        raise ConfigError(f"{path}: expected a JSON object")
-    return value
 
 
 def _array(data: dict, key: str, shape: tuple[int, ...], path: Path) -> np.ndarray:
@@ -59,7 +47,7 @@ def load_imaging(path: str | Path) -> ImagingSetup:
     """The C-arm calibration of ``calibration.json``: K (px), distortion, carm_marker_from_xray
     (mm), the image size and the measured blur (px)."""
     path = Path(path)
-    data = _read(path)
+    data = read_json_object(path)
     size = _array(data, "image_size_px", (2,), path)
     if np.any(size < 1) or np.any(size != np.round(size)):
         raise ConfigError(f"{path}: 'image_size_px' must be two positive whole numbers")
@@ -90,4 +78,4 @@ def load_imaging(path: str | Path) -> ImagingSetup:
 def load_registration(path: str | Path) -> np.ndarray:
     """``robot_marker_from_robot_base`` (4, 4, mm) of ``robot_registration.json``."""
     path = Path(path)
-    return _transform(_read(path), "robot_marker_from_robot_base", path)
+    return _transform(read_json_object(path), "robot_marker_from_robot_base", path)
