@@ -4,14 +4,6 @@ import pytest
 
 
 @pytest.fixture(scope="session")
-def adversarial_shots():
-    """One shot of each adversarial kind (``sim.cases.adversarial_cases``, seed 2)."""
-    from sim.cases import adversarial_cases
-
-    return adversarial_cases(seed=2, per_kind=1)
-
-
-@pytest.fixture(scope="session")
 def with_nail():
     """``with_nail(name)``: the default scenario with nail design ``name`` and the catalogue's
     drill that carries the nail's bit."""

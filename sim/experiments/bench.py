@@ -28,32 +28,33 @@ def _median_ms(fn: Callable[[], object], repeats: int) -> tuple[float, list[floa
     return float(np.median(times)), times
 
 
-def bench_drr(repeats: int = 30) -> dict:
+def bench_drr(repeats: int = 30, warmup: int = WARMUP) -> dict:
     """A full 1024x1024 lateral shot of the default scene with each physics: its integrals and
     its detector, both timed within each shot (so the parts add up to the whole, whatever the
     machine's load).  ``ideal``: one line integral, Beer-Lambert, Gaussian blur, Poisson;
     ``realistic``: three basis integrals, the spectral table, scatter, the intensifier and the
-    video chain."""
+    video chain.  ``warmup`` untimed shots of each physics come first (the first loads the
+    compiled kernels and the spectral table)."""
     scene = build_scene(load_scenario())
     data = scene.make_data()
     figures: dict = {}
     for physics in ("ideal", "realistic"):
         exposure = replace(scene.scenario.xray, physics=physics)
-        parts = _timed_shots(scene, data, exposure, repeats)
+        parts = _timed_shots(scene, data, exposure, repeats, warmup)
         prefix = "drr_1024" if physics == "ideal" else "drr_1024_realistic"
         figures |= {f"{prefix}_{name}": value for name, value in parts.items()}
     figures["drr_repeats"] = repeats
     return figures
 
 
-def _timed_shots(scene, data, exposure, repeats: int) -> dict[str, float]:
+def _timed_shots(scene, data, exposure, repeats: int, warmup: int) -> dict[str, float]:
     carm = scene.parts.carm
     renderer = shared_renderer(carm, exposure.distortion)
     rng = np.random.default_rng(0)
     realistic = exposure.physics == "realistic"
     attenuation = table_for(exposure).decomposition if realistic else None
     integrals_ms, detector_ms = [], []
-    for i in range(WARMUP + repeats):
+    for i in range(warmup + repeats):
         start = time.perf_counter()
         integrals = renderer.integrals(scene.model, data, attenuation)
         middle = time.perf_counter()
@@ -62,7 +63,7 @@ def _timed_shots(scene, data, exposure, repeats: int) -> dict[str, float]:
         else:
             expose(integrals[..., 0], carm, exposure, rng)
         end = time.perf_counter()
-        if i >= WARMUP:
+        if i >= warmup:
             integrals_ms.append(1e3 * (middle - start))
             detector_ms.append(1e3 * (end - middle))
     total = np.add(integrals_ms, detector_ms)

@@ -62,7 +62,7 @@ def test_a_run_uses_the_calibration_and_registration_files_it_is_given(tmp_path,
 
 
 def test_the_drr_bench_reports_its_medians():
-    figures = bench_drr(repeats=1)
+    figures = bench_drr(repeats=1, warmup=1)
     assert figures["drr_repeats"] == 1
     # both parts are timed within each shot, so neither can exceed the whole under any load
     for prefix in ("drr_1024", "drr_1024_realistic"):

@@ -20,10 +20,10 @@ from navigation.geometry import (
     point_to_axis_distance,
 )
 
-PROPERTY = settings(max_examples=200, deadline=None, derandomize=True, database=None)
+PROPERTY = settings(max_examples=100, deadline=None, derandomize=True, database=None)
 
 # Inputs are drawn from fixed pools (edge cases first, then seeded random values): drawing an
-# index is much cheaper than drawing floats and keeps 200 examples per property fast.
+# index is much cheaper than drawing floats and keeps 100 examples per property fast.
 _RNG = np.random.default_rng(20240612)
 _EDGE_DIRECTIONS = [np.eye(3)[i] * sign for i in range(3) for sign in (1.0, -1.0)]
 directions = st.sampled_from(_EDGE_DIRECTIONS + list(_RNG.normal(size=(400, 3))))

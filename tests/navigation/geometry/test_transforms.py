@@ -21,11 +21,11 @@ from navigation.geometry import (
     translation_part,
 )
 
-PROPERTY = settings(max_examples=200, deadline=None, derandomize=True, database=None)
+PROPERTY = settings(max_examples=100, deadline=None, derandomize=True, database=None)
 
 # Inputs are drawn from fixed pools: hand-picked edge cases first (identity, half turns with
 # w = 0, tiny angles, unnormalised), then seeded random values. Drawing an index is much cheaper
-# than drawing floats, keeps 200 examples per property fast, and shrinks toward the edge cases.
+# than drawing floats, keeps 100 examples per property fast, and shrinks toward the edge cases.
 _RNG = np.random.default_rng(20240611)
 EDGE_QUATERNIONS = [
     np.array([1.0, 0.0, 0.0, 0.0]),

@@ -56,24 +56,25 @@ def _check_rows_and_summary(config, out: Path, n: int) -> None:
 
 
 def test_an_interrupted_sweep_resumes_to_the_rows_and_summary_asked_for(make_config, tmp_path):
-    # 3 trials: 2 on 2 workers before the interruption, the third on resume in this process
-    # (one pool: each start of a spawned pool costs seconds)
-    config = load_sweep_config(make_config(trials=3))
+    # 2 trials: 1 on a spawned worker before the interruption, the second on resume in this
+    # process (one pool of one: each spawned worker costs seconds of imports; the slow test kills
+    # a 2-worker command midway)
+    config = load_sweep_config(make_config(trials=2))
     out = tmp_path / "out"
-    first = run_sweep(config, out, workers=2, progress=False, stop_after=2, write_summary=False)
-    assert first.interrupted and first.ran == 2
-    assert len(_rows(out)) == 2
+    first = run_sweep(config, out, workers=1, progress=False, stop_after=1, write_summary=False)
+    assert first.interrupted and first.ran == 1
+    assert len(_rows(out)) == 1
     assert not (out / "summary.json").exists()
     with pytest.raises(ConfigError, match="--resume"):
         run_sweep(config, out, workers=1, progress=False)
     second = run_sweep(config, out, workers=0, progress=False, resume=True)
-    assert (second.skipped, second.ran, second.failed, second.planned) == (2, 1, 0, 3)
+    assert (second.skipped, second.ran, second.failed, second.planned) == (1, 1, 0, 2)
     assert not second.interrupted
-    _check_rows_and_summary(config, out, 3)
+    _check_rows_and_summary(config, out, 2)
     assert json.loads((out / "summary.json").read_text())["workers"] == "this process"
     again = run_sweep(config, out, workers=1, progress=False, resume=True)
-    assert again.ran == 0 and len(_rows(out)) == 3
-    other = load_sweep_config(make_config(name="other", trials=3))
+    assert again.ran == 0 and len(_rows(out)) == 2
+    other = load_sweep_config(make_config(name="other", trials=2))
     with pytest.raises(ConfigError, match="another config"):
         run_sweep(other, out, workers=1, progress=False, resume=True)
 
