@@ -8,6 +8,6 @@ Imports ``models`` only.  The sim backends in ``sim/`` implement the same interf
 - ``emulator``: the robot firmware emulator and ``distalnav emulate-robot`` (``emulator.cli.main``);
 - ``camera``: the stereo camera over OpenCV capture (``VideoStereoCamera``);
 - ``carm``: the C-arm over a frame grabber (``VideoXrayImager``) or a DICOM folder
-  (``DicomFolderImager``, needs the ``dicom`` extra);
+  (``DicomFolderImager``); ``dicom_shot``: a shot as a DICOM file, its technique and geometry;
 - ``clock``: the real session clock (``MonotonicClock``); ``video``: OpenCV capture helpers.
 """

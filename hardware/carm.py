@@ -5,7 +5,6 @@ detector counts are), scaled so that the source's full scale maps to 65535: satu
 same whatever the bit depth.  ``invert=True`` flips a source that shows metal bright.
 Shots are stamped on the session clock when they are taken from the source.
 
-:class:`DicomFolderImager` needs pydicom, the optional extra ``distalnav[dicom]``.
 """
 
 from __future__ import annotations
@@ -14,13 +13,13 @@ import logging
 import time
 from collections import deque
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import numpy as np
 
 from hardware.clock import MonotonicClock
 from hardware.closing import ClosesOnExit
+from hardware.dicom_shot import exposure_from_dataset
 from hardware.interface import Clock, DeviceError, XrayShot
 from hardware.video import Source, open_capture, to_grey, to_uint16
 
@@ -62,27 +61,6 @@ class VideoXrayImager(ClosesOnExit):
             self._capture = None
 
 
-# DICOM attribute -> (exposure key, factor to the key's unit)
-_EXPOSURE_TAGS = {
-    "KVP": ("kvp", 1.0),
-    "Exposure": ("mas", 1.0),  # (0018,1152) mAs
-    "ExposureInuAs": ("mas", 1e-3),  # (0018,8150) µAs
-    "XRayTubeCurrent": ("ma", 1.0),  # (0018,1151) mA
-    "ExposureTime": ("exposure_time_ms", 1.0),  # (0018,1150) ms
-    "DistanceSourceToDetector": ("sid_mm", 1.0),  # (0018,1110) mm
-}
-
-
-def _import_pydicom() -> ModuleType:
-    try:
-        import pydicom
-    except ImportError:
-        raise ImportError(
-            "reading a DICOM folder needs pydicom: pip install 'distalnav[dicom]'"
-        ) from None
-    return pydicom
-
-
 class DicomFolderImager:
     """Shots from a folder of DICOM files (a C-arm exporting to disk, or a recorded case).
 
@@ -90,14 +68,14 @@ class DicomFolderImager:
     file name; each frame of a multi-frame file is a shot.  With ``wait_s > 0`` it waits that long
     for a new file to appear before raising DeviceError.  Stored values are scaled to uint16 by
     BitsStored; MONOCHROME1 (low = bright) is flipped to MONOCHROME2.  ``exposure`` holds what the
-    header says of the technique: ``kvp``, ``mas``, ``ma``, ``exposure_time_ms``, ``sid_mm``.
+    header says of the technique and geometry (``hardware.dicom_shot``: ``kvp``, ``mas``, ``ma``,
+    ``exposure_time_ms``, ``sid_mm``, the positioner's angles, ...).
     A file that is not readable DICOM (a corrupt ``.dcm``, a note beside the shots) is skipped
     with a warning naming it, and read again only once it has changed (a file still being
     copied in); one with no image (a DICOMDIR) is skipped once, with a note; ``skipped`` lists
     (file name, why).
 
-    Raises ImportError (with the install hint) if pydicom is missing, DeviceError if ``folder``
-    is not a folder.
+    Raises DeviceError if ``folder`` is not a folder.
     """
 
     def __init__(
@@ -109,7 +87,9 @@ class DicomFolderImager:
         wait_s: float = 0.0,
         poll_s: float = 0.05,
     ) -> None:
-        self._pydicom = _import_pydicom()
+        import pydicom
+
+        self._pydicom = pydicom
         self.folder = Path(folder)
         if not self.folder.is_dir():
             raise DeviceError(f"dicom:{self.folder}: not a folder")
@@ -171,7 +151,7 @@ class DicomFolderImager:
         bits = int(getattr(ds, "BitsStored", 16))
         frames = pixels if pixels.ndim == 3 else pixels[np.newaxis]
         flip = (str(getattr(ds, "PhotometricInterpretation", "")) == "MONOCHROME1") != self.invert
-        exposure = _exposure(ds)
+        exposure = exposure_from_dataset(ds)
         shots = []
         for i, frame in enumerate(frames):
             if frame.dtype.kind not in "ui":
@@ -195,15 +175,3 @@ def _instance(ds: Any) -> int:
         return int(ds.InstanceNumber)
     except (AttributeError, TypeError, ValueError):
         return 2**31
-
-
-def _exposure(ds: Any) -> dict[str, float]:
-    out: dict[str, float] = {}
-    for keyword, (key, factor) in _EXPOSURE_TAGS.items():
-        value = getattr(ds, keyword, None)
-        try:
-            if value is not None and value != "":
-                out.setdefault(key, float(value) * factor)
-        except (TypeError, ValueError):
-            continue
-    return out

@@ -181,6 +181,7 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from hardware.dicom_shot import write_shots
     from hardware.interface import DeviceError
     from sim.procedure.summary import hole_table
     from sim.procedure.trial import run_trial
@@ -196,7 +197,15 @@ def _run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, **overrides)
     given = _given_setup(args, parts(scenario).carm.image_size_px)
     check_out_dir(args.out)
-    remove_stale(args.out / "report.json", args.out / "run.rrd")
+    if args.carm.startswith("dicom:") and _same(
+        args.carm.removeprefix("dicom:"), args.out / "shots"
+    ):
+        print(
+            f"distalnav run: --carm {args.carm} is where this run writes its shots", file=sys.stderr
+        )
+        return 2
+    old_shots = sorted((args.out / "shots").glob("shot_*.dcm"))
+    remove_stale(args.out / "report.json", args.out / "run.rrd", *old_shots)
     try:
         result = run_trial(
             scenario,
@@ -214,6 +223,8 @@ def _run(args: argparse.Namespace) -> int:
     path = write_json(args.out / "report.json", result.report)
     print(hole_table(result.report))
     print(f"wrote {path}")
+    shots = write_shots(result.taken, args.out / "shots", f"distalnav run {scenario.name}")
+    print(f"wrote {len(shots)} shot(s) as DICOM to {args.out / 'shots'}")
     if args.rerun:
         from sim.recording import record_trial
 
@@ -223,6 +234,10 @@ def _run(args: argparse.Namespace) -> int:
         print(f"distalnav run: refused: {result.report['refusal_reason']}", file=sys.stderr)
         return EXIT_REFUSED
     return 0
+
+
+def _same(a: str | Path, b: Path) -> bool:
+    return Path(a).resolve() == b.resolve()
 
 
 def _given_setup(args: argparse.Namespace, image_px: int):

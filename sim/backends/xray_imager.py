@@ -1,4 +1,12 @@
-"""The twin's C-arm as an ``hardware.interface.XrayImager``: renders a shot of the scene's state."""
+"""The twin's C-arm as an ``hardware.interface.XrayImager``: renders a shot of the scene's state.
+
+Each shot reports what a C-arm's DICOM header says of it (``hardware.dicom_shot``'s keys): the
+geometry of the C-arm model, the positioner's angles from the beam's direction at the exposure
+(DICOM's patient-based angles, PS3.3 C.8.7.5: primary in the transverse plane, +90 toward the
+patient's left; secondary in the sagittal plane, +90 cranial; both of the direction from the
+isocentre to the detector, the ``world`` frame being +x cranial, +y left, +z anterior), the
+tube's kVp where the physics has a spectrum, and the twin's photons per pixel.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +16,7 @@ import numpy as np
 from hardware.interface import Clock, XrayShot
 from models.carm import XrayExposure
 from sim.scene import Scene
-from sim.xray.render import shared_renderer
+from sim.xray.render import shared_renderer, world_from_xray
 from sim.xray.shot import take_shot
 
 
@@ -39,11 +47,25 @@ class SimXrayImager:
         image = self._shoot(self.rng)
         self.n_shots += 1
         return XrayShot(
-            image=image,
-            timestamp_s=self.clock.now_s(),
-            exposure={"photons_per_pixel": float(self.exposure.photons_per_pixel)},
-            source="sim",
+            image=image, timestamp_s=self.clock.now_s(), exposure=self.technique(), source="sim"
         )
+
+    def technique(self) -> dict[str, float]:
+        """The exposure keys of a shot taken now (units in the names; angles in degrees as the
+        DICOM header has them)."""
+        carm = self.scene.parts.carm
+        beam = world_from_xray(self.scene.model, self.data)[:3, 2]  # toward the detector
+        out = {
+            "photons_per_pixel": float(self.exposure.photons_per_pixel),
+            "sid_mm": float(carm.source_to_image_mm),
+            "sod_mm": float(carm.source_to_isocentre_mm),
+            "pixel_spacing_mm": float(carm.pixel_pitch_mm),
+            "primary_angle_deg": float(np.degrees(np.arctan2(beam[1], beam[2]))),
+            "secondary_angle_deg": float(np.degrees(np.arcsin(np.clip(beam[0], -1.0, 1.0)))),
+        }
+        if self.exposure.physics == "realistic":
+            out["kvp"] = float(self.exposure.source.kvp)
+        return out
 
     def _shoot(self, rng: np.random.Generator) -> np.ndarray:
         return take_shot(self.scene, self.data, self.exposure, rng, renderer=self.renderer)

@@ -61,8 +61,9 @@ class TrialResult:
     """The report and what a recording or a test may look at afterwards.
 
     ``frames`` holds the state after every controller cycle (``frames[i]`` with
-    ``controller.log.cycles[i]``); ``shot_poses[i]`` is the true ``world_from_xray`` (4, 4, mm)
-    when ``shots[i]`` was exposed."""
+    ``controller.log.cycles[i]``); ``taken`` is every shot the C-arm took, in order, and
+    ``shot_poses[i]`` the true ``world_from_xray`` (4, 4, mm) when ``taken[i]`` was exposed;
+    ``shots`` pairs the shots that went into a recovery with it."""
 
     report: dict
     twin: Twin
@@ -73,6 +74,7 @@ class TrialResult:
     scores: dict[str, HoleScore] = field(default_factory=dict)
     frames: list[StateFrame] = field(default_factory=list)
     shot_poses: list[np.ndarray] = field(default_factory=list)
+    taken: list[XrayShot] = field(default_factory=list)
 
 
 class _ShotLog:
@@ -193,7 +195,9 @@ def run_trial(
     stage("compiling the renderer and the fit (numba; cached after the first run)")
     twin.imager.warm_up()
     warm_recovery()
-    result = TrialResult({}, twin, controller, setup, log.shots, shot_poses=log.poses)
+    result = TrialResult(
+        {}, twin, controller, setup, log.shots, shot_poses=log.poses, taken=log.taken
+    )
     stage(
         f"imaging ({shots} shot{'s' if shots > 1 else ''}), recovering the holes, guiding, drilling"
     )

@@ -36,8 +36,10 @@ def test_video_frame_grabber(tmp_path):
 
 @pytest.fixture
 def dicom():
-    """pydicom (in the ``test`` extra); the DICOM tests skip only where it is missing."""
-    return pytest.importorskip("pydicom")
+    """pydicom (a dependency: every run writes its shots as DICOM)."""
+    import pydicom
+
+    return pydicom
 
 
 def write_dicom(path, pixels, *, instance, photometric="MONOCHROME2", bits=12, kvp=70.0):
@@ -145,18 +147,3 @@ def test_dicom_folder_errors(tmp_path, dicom):
         DicomFolderImager(tmp_path / "missing")
     with pytest.raises(DeviceError, match=r"within 0\.05 s"):
         DicomFolderImager(tmp_path, wait_s=0.05, poll_s=0.01).acquire()
-
-
-def test_missing_pydicom_is_a_clear_error(monkeypatch, tmp_path):
-    import builtins
-
-    real_import = builtins.__import__
-
-    def no_pydicom(name, *args, **kwargs):
-        if name == "pydicom":
-            raise ImportError("No module named 'pydicom'")
-        return real_import(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", no_pydicom)
-    with pytest.raises(ImportError, match=r"distalnav\[dicom\]"):
-        DicomFolderImager(tmp_path)

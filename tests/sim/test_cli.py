@@ -80,18 +80,36 @@ def _fast_scenario(tmp_path):
     return path
 
 
-def test_run_writes_the_report_and_prints_a_table_per_hole(tmp_path, capsys):
-    out = tmp_path / "run"
-    args = ["run", "--scenario", str(_fast_scenario(tmp_path)), "--method", "oracle"]
-    assert main([*args, "--out", str(out)]) == 0
-    report = json.loads((out / "report.json").read_text())
+def test_a_run_writes_its_report_table_and_shots_which_replay_to_the_same_answer(tmp_path, capsys):
+    """The report, a table per hole and a line per stage; every shot written as DICOM, and a
+    second run of the same seed that takes its shots from that folder (``--carm dicom:DIR``)
+    gets the same images, bit for bit, so the ``model`` recovery and every error come out
+    identical."""
+    import pydicom
+
+    args = ["run", "--scenario", str(_fast_scenario(tmp_path)), "--method", "model"]
+    first, second = tmp_path / "first", tmp_path / "second"
+    assert main([*args, "--out", str(first)]) == 0
+    report = json.loads((first / "report.json").read_text())
     assert report["status"] == "guided" and len(report["holes"]) == 2
     captured = capsys.readouterr()
-    printed = captured.out
-    assert "status: guided" in printed and "distal_1" in printed and "distal_2" in printed
+    assert "status: guided" in captured.out and "distal_1" in captured.out
+    assert "distal_2" in captured.out and "wrote 1 shot(s) as DICOM" in captured.out
     stages = [line for line in captured.err.splitlines() if line.startswith("distalnav run [")]
     assert len(stages) == 4, captured.err  # scene, set-up, compile, imaging and guidance
     assert "the exact C-arm" in stages[1] and "guiding" in stages[3]  # calibration is off
+    shots = sorted((first / "shots").glob("*.dcm"))
+    assert [p.name for p in shots] == ["shot_001.dcm"]
+    assert main([*args, "--out", str(second), "--carm", f"dicom:{first / 'shots'}"]) == 0
+    a, b = (json.loads((out / "report.json").read_text()) for out in (first, second))
+    assert a["holes"] == b["holes"] and a["status"] == "guided"
+    written = [pydicom.dcmread(out / "shots/shot_001.dcm") for out in (first, second)]
+    np.testing.assert_array_equal(written[0].pixel_array, written[1].pixel_array)
+    assert float(written[0].DistanceSourceToDetector) == 1000.0
+    replay = ["--out", str(first), "--carm", f"dicom:{first / 'shots'}"]
+    assert main([*args, *replay]) == 2  # it would remove the shots it reads
+    assert "where this run writes its shots" in capsys.readouterr().err
+    assert (first / "shots/shot_001.dcm").exists()
 
 
 @pytest.mark.parametrize(
