@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 from pathlib import Path
@@ -90,6 +91,15 @@ def _parser() -> argparse.ArgumentParser:
         "robot_registration.json) instead of registering",
     )
     run.add_argument("--rerun", action="store_true", help="also write DIR/run.rrd")
+    run.add_argument(
+        "--igtl",
+        type=int,
+        nargs="?",
+        const=18944,
+        metavar="PORT",
+        help="serve the markers, holes, laser, shots and state over OpenIGTLink on "
+        "127.0.0.1:PORT while the run goes (3D Slicer's OpenIGTLinkIF; PORT 18944 if not given)",
+    )
     run.add_argument("--robot", default="sim", help="sim | serial:URL (%(default)s)")
     run.add_argument("--tracker", default="sim", help="sim | camera:INDEX (%(default)s)")
     run.add_argument("--carm", default="sim", help="sim | video:INDEX | dicom:DIR (%(default)s)")
@@ -207,17 +217,19 @@ def _run(args: argparse.Namespace) -> int:
     old_shots = sorted((args.out / "shots").glob("shot_*.dcm"))
     remove_stale(args.out / "report.json", args.out / "run.rrd", *old_shots)
     try:
-        result = run_trial(
-            scenario,
-            args.method,
-            robot_url=robot_url,
-            tracker=args.tracker,
-            carm=args.carm,
-            shots=args.shots,
-            stage=_stage_printer("run"),
-            given=given,
-        )
-    except (ValueError, DeviceError, ImportError) as exc:
+        with _igtl_feed(args.igtl, parts(scenario).carm) as feed:
+            result = run_trial(
+                scenario,
+                args.method,
+                robot_url=robot_url,
+                tracker=args.tracker,
+                carm=args.carm,
+                shots=args.shots,
+                stage=_stage_printer("run"),
+                given=given,
+                feed=feed,
+            )
+    except (ValueError, DeviceError, ImportError, OSError) as exc:
         print(f"distalnav run: {exc}", file=sys.stderr)
         return 2
     path = write_json(args.out / "report.json", result.report)
@@ -234,6 +246,21 @@ def _run(args: argparse.Namespace) -> int:
         print(f"distalnav run: refused: {result.report['refusal_reason']}", file=sys.stderr)
         return EXIT_REFUSED
     return 0
+
+
+@contextlib.contextmanager
+def _igtl_feed(port: int | None, carm):
+    """The OpenIGTLink feed of ``--igtl PORT`` (closed, its queue drained, after the run), or
+    None."""
+    if port is None:
+        yield None
+        return
+    from hardware.igtl import IgtlServer
+    from sim.procedure.igtl_feed import IgtlFeed
+
+    with IgtlServer(port) as server:
+        print(f"distalnav run: OpenIGTLink on {server.host}:{port}", file=sys.stderr, flush=True)
+        yield IgtlFeed(server, carm.source_to_image_mm)
 
 
 def _same(a: str | Path, b: Path) -> bool:

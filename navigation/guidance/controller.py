@@ -117,6 +117,7 @@ class GuidanceController:
         settings: GuidanceSettings | None = None,
     ) -> None:
         self.devices, self.robot_model, self.imaging = devices, robot, imaging
+        self.robot_marker_from_robot_base = np.asarray(robot_marker_from_robot_base, dtype=float)
         self.robot_base_from_robot_marker = invert(robot_marker_from_robot_base)
         self.recoverer = recoverer
         self.settings = s = settings or GuidanceSettings()
@@ -137,6 +138,7 @@ class GuidanceController:
         self.log = _Log()
         self._laser_on = False
         self._commanded: Axis | None = None
+        self.beam_robot_base: Axis | None = None  # the beam as the encoders last put it
         self._io_s = 0.0
 
     # -- public ------------------------------------------------------------------------------
@@ -290,7 +292,8 @@ class GuidanceController:
         """Laser on only while the measured beam lies on the commanded goal (which is within the
         retarget deadband of the latest estimate); the state follows."""
         s = self.settings
-        residual = beam_residual(beam_axis(self.robot_model, state.joints), goal)
+        self.beam_robot_base = beam_axis(self.robot_model, state.joints)
+        residual = beam_residual(self.beam_robot_base, goal)
         # the encoders' beam is what counts: small refinements of the goal keep the laser on
         on_target = (
             residual.angle_rad <= s.aim_tolerance_rad

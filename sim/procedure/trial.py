@@ -24,6 +24,7 @@ from navigation.geometry import Axis
 from navigation.guidance import GuidanceController, GuidanceSettings, State
 from navigation.recovery import ImagingSetup, PairRecoverer, Recoverer, Recovery
 from navigation.recovery.model import warm_up as warm_recovery
+from sim.procedure.igtl_feed import IgtlFeed
 from sim.procedure.methods import recoverer_for
 from sim.procedure.scoring import HoleScore, score_hole
 from sim.procedure.setup import GivenSetup, RunSetup, prepare
@@ -149,11 +150,13 @@ def run_trial(
     shots: int = 1,
     stage: Callable[[str], None] | None = None,
     given: GivenSetup | None = None,
+    feed: IgtlFeed | None = None,
 ) -> TrialResult:
     """Run the procedure of ``scenario`` with recovery ``method`` (from ``shots`` views: 1, or 2
     recovered together); never raises for a refusal.  ``stage`` is told, in words, each stage as
     it starts (the command line prints them); ``given``: a calibration and registration read
-    from files, used instead of the run's own."""
+    from files, used instead of the run's own; ``feed``: an OpenIGTLink feed that sees the
+    tracker and C-arm and is told each cycle (``sim.procedure.igtl_feed``)."""
     stage = stage or (lambda _: None)
     start = time.perf_counter()
     stage("building the scene and opening the devices")
@@ -175,8 +178,9 @@ def run_trial(
         shots=shots,
     )
     settings = settings or GuidanceSettings.for_rate(1.0 / twin.period_s)
+    devices = replace(twin.devices, imager=_LoggedImager(twin.devices.imager, log))
     controller = GuidanceController(
-        replace(twin.devices, imager=_LoggedImager(twin.devices.imager, log)),
+        feed.watch(devices) if feed is not None else devices,
         twin.scene.parts.robot,
         setup.robot_marker_from_robot_base,
         setup.imaging,
@@ -202,7 +206,7 @@ def run_trial(
         f"imaging ({shots} shot{'s' if shots > 1 else ''}), recovering the holes, guiding, drilling"
     )
     with twin.robot:
-        _loop(twin, controller, surgeon, result)
+        _loop(twin, controller, surgeon, result, feed)
     result.report = _report(result, method, log.recovery_ms, setup_ms, start)
     return result
 
@@ -240,14 +244,18 @@ def _refused_setup(twin: Twin, method: str, reason: str, start: float) -> TrialR
     return TrialResult(report, twin, None, None)  # type: ignore[arg-type]
 
 
-def _loop(twin: Twin, controller: GuidanceController, surgeon: SimSurgeon, result) -> None:
+def _loop(
+    twin: Twin, controller: GuidanceController, surgeon: SimSurgeon, result, feed=None
+) -> None:
     events_done = False
     last_good = 0.0
     lost_since: float | None = None
     failed: dict[str, str] = {}
     result.report["failed_holes"] = failed
     while twin.data.time < MAX_SIM_S:
-        controller.step()
+        cycle = controller.step()
+        if feed is not None:
+            feed.after(controller, cycle)
         result.frames.append(StateFrame.capture(twin.data))
         now = twin.clock.now_s()
         state = controller.state
