@@ -9,5 +9,7 @@ Imports ``models`` only.  The sim backends in ``sim/`` implement the same interf
 - ``camera``: the stereo camera over OpenCV capture (``VideoStereoCamera``);
 - ``carm``: the C-arm over a frame grabber (``VideoXrayImager``) or a DICOM folder
   (``DicomFolderImager``); ``dicom_shot``: a shot as a DICOM file, its technique and geometry;
+- ``ndi_tracker``: an NDI tracker through scikit-surgerynditracker (``NdiTracker``, the ``ndi``
+  extra); ``igtl``: an OpenIGTLink server (``IgtlServer``, pyigtl);
 - ``clock``: the real session clock (``MonotonicClock``); ``video``: OpenCV capture helpers.
 """

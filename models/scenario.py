@@ -78,6 +78,21 @@ class CArmSection:
 
 
 @dataclass(frozen=True, kw_only=True)
+class NdiTools:
+    """The NDI tool definition (.rom) file of each marker, for ``--tracker ndi:...`` on the bench
+    (a path relative to the working folder; empty: that marker is not tracked)."""
+
+    bone_rom: str = param("", doc="the bone marker's NDI tool definition (.rom)")
+    robot_rom: str = param("", doc="the robot marker's NDI tool definition (.rom)")
+    carm_rom: str = param("", doc="the C-arm marker's NDI tool definition (.rom)")
+
+    def rom_files(self) -> dict[str, str]:
+        """Marker name -> .rom path, for the markers that have one."""
+        named = {"bone": self.bone_rom, "robot": self.robot_rom, "carm": self.carm_rom}
+        return {name: path for name, path in named.items() if path}
+
+
+@dataclass(frozen=True, kw_only=True)
 class TrackerSection:
     camera: str = param("bumblebee2_6mm", doc="stereo rig (catalogue `stereo_cameras/`)")
     position_mm: Vec3 = param(
@@ -97,6 +112,7 @@ class TrackerSection:
         choices=("pose_noise", "stereo"),
         doc="what tracks in a run: the pose-noise profile, or the rendered stereo rig",
     )
+    ndi: NdiTools = param(NdiTools(), doc="tool definitions of an NDI tracker (bench)")
 
     @property
     def profile(self) -> str:

@@ -101,7 +101,9 @@ def _parser() -> argparse.ArgumentParser:
         "127.0.0.1:PORT while the run goes (3D Slicer's OpenIGTLinkIF; PORT 18944 if not given)",
     )
     run.add_argument("--robot", default="sim", help="sim | serial:URL (%(default)s)")
-    run.add_argument("--tracker", default="sim", help="sim | camera:INDEX (%(default)s)")
+    run.add_argument(
+        "--tracker", default="sim", help="sim | camera:INDEX | ndi:WHERE (%(default)s)"
+    )
     run.add_argument("--carm", default="sim", help="sim | video:INDEX | dicom:DIR (%(default)s)")
     run.set_defaults(func=_run)
 

@@ -101,7 +101,9 @@ class Twin:
         self.devices = Devices(
             clock=self.clock,
             imager=self.imager if carm == "sim" else real_imager(carm, self.clock),
-            tracker=self.tracker if tracker == "sim" else real_tracker(tracker, parts, self.clock),
+            tracker=self.tracker
+            if tracker == "sim"
+            else real_tracker(tracker, parts, self.clock, self.scenario.tracker.ndi),
             robot=self.robot,
             sensor=SimDrillSensor(self.model, self.data, self.robot, self.clock),
         )

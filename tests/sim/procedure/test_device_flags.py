@@ -6,6 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
+from hardware.dicom_shot import new_series, write_shot
+from hardware.interface import XrayShot
 from models.scenario import load_scenario
 from sim.procedure.trial import run_trial
 
@@ -14,23 +16,27 @@ FAST = replace(BASE, errors=replace(BASE.errors, calibration=False))
 
 
 def _dicom_shot(path, pixels):
-    pydicom = pytest.importorskip("pydicom")
-    from pydicom.dataset import Dataset, FileMetaDataset
-    from pydicom.uid import ExplicitVRLittleEndian, generate_uid
+    series = new_series("recorded")
+    write_shot(path, XrayShot(image=pixels, timestamp_s=0.0), series, 1)
 
-    meta = FileMetaDataset()
-    meta.MediaStorageSOPClassUID = "1.2.840.10008.5.1.4.1.1.12.1"
-    meta.MediaStorageSOPInstanceUID = generate_uid()
-    meta.TransferSyntaxUID = ExplicitVRLittleEndian
-    ds = Dataset()
-    ds.file_meta, ds.Modality, ds.InstanceNumber = meta, "XA", 1
-    ds.SOPClassUID, ds.SOPInstanceUID = meta.MediaStorageSOPClassUID, generate_uid()
-    ds.Rows, ds.Columns = pixels.shape
-    ds.SamplesPerPixel, ds.PhotometricInterpretation = 1, "MONOCHROME2"
-    ds.BitsAllocated, ds.BitsStored, ds.HighBit, ds.PixelRepresentation = 16, 16, 15, 0
-    ds.PixelData = pixels.astype("<u2").tobytes()
-    ds.save_as(path, enforce_file_format=True)
-    return pydicom
+
+def test_an_ndi_tracker_is_opened_with_the_scenario_s_tool_definitions(tmp_path):
+    """``--tracker ndi:dummy`` (the package's offline mode) behind the run's devices: every
+    marker of ``[tracker.ndi]`` polled, each missing with NDI's reason."""
+    pytest.importorskip("sksurgerynditracker")
+    from hardware.ndi_tracker import NdiTracker
+    from sim.procedure.twin import Twin
+
+    roms = {}
+    for name in ("bone", "robot", "carm"):
+        roms[f"{name}_rom"] = str(tmp_path / f"{name}.rom")
+        (tmp_path / f"{name}.rom").write_bytes(b"a tool definition")
+    ndi = replace(FAST.tracker.ndi, **roms)
+    twin = Twin(replace(FAST, tracker=replace(FAST.tracker, ndi=ndi)), tracker="ndi:dummy")
+    tracker = twin.devices.tracker
+    assert isinstance(tracker, NdiTracker) and tracker.markers == ("bone", "robot", "carm")
+    frame = tracker.poll()
+    assert frame.poses == {} and "MISSING" in frame.missing["bone"]
 
 
 def test_a_dicom_shot_of_another_size_is_refused_with_the_sizes(tmp_path):
