@@ -54,6 +54,21 @@ def _parser() -> argparse.ArgumentParser:
     calibrate.add_argument(
         "--out", type=Path, default=Path("runs/calibration"), help="output folder (%(default)s)"
     )
+    calibrate.add_argument(
+        "--carm", default="sim", help="sim | video:INDEX | dicom:DIR (%(default)s)"
+    )
+    calibrate.add_argument(
+        "--tracker", default="sim", help="sim | camera:INDEX | ndi:WHERE (%(default)s)"
+    )
+    calibrate.add_argument(
+        "--poses", type=int, default=8, help="plate poses (%(default)s, as seed 000)"
+    )
+    calibrate.add_argument(
+        "--frames",
+        type=int,
+        default=600,
+        help="tracker frames averaged per pose (%(default)s: 10 s at 60 Hz)",
+    )
     calibrate.set_defaults(func=_calibrate)
 
     run = sub.add_parser("run", help="one closed-loop procedure: image, guide, drill, score")
@@ -167,27 +182,44 @@ def _scene(args: argparse.Namespace) -> int:
 
 
 def _calibrate(args: argparse.Namespace) -> int:
+    """Seed 000's calibration through the devices named (``sim.procedure.calibration_bench``):
+    with a real one, the console asks the operator for each plate pose."""
+    from hardware.interface import DeviceError
     from navigation.calibration.procedure import CalibrationError
-    from sim.procedure.carm_calibration import run_calibration
+    from sim.procedure.calibration_bench import calibrate_on_devices
+    from sim.procedure.carm_calibration import PlateProtocol
     from sim.reports import calibration_report, write_json
 
+    if not 3 <= args.poses <= 50 or not 1 <= args.frames <= 10_000:
+        print("distalnav calibrate: --poses 3..50 and --frames 1..10000", file=sys.stderr)
+        return 2
     check_out_dir(args.out)
     remove_stale(args.out / "calibration.json")
     scenario = load_scenario(args.scenario)
-    size = parts(scenario).carm.image_size_px
+    protocol = PlateProtocol(n_poses=args.poses, tracker_frames=args.frames)
     try:
-        result, scores = run_calibration(scenario)
+        bench = calibrate_on_devices(
+            scenario, carm=args.carm, tracker=args.tracker, protocol=protocol
+        )
     except CalibrationError as exc:
         print(f"distalnav calibrate: refused: {exc}", file=sys.stderr)
         return EXIT_REFUSED
-    report = calibration_report(result, scores, (size, size))
+    except (ValueError, DeviceError, ImportError, EOFError) as exc:
+        print(f"distalnav calibrate: {exc}", file=sys.stderr)
+        return 2
+    result, scores = bench.result, bench.scores
+    report = calibration_report(result, scores, bench.image_size_px) | {"devices": bench.devices}
     path = write_json(args.out / "calibration.json", report)
     print(
         f"reprojection RMS {result.calibration.reprojection_rms_px:.3f} px over "
-        f"{result.n_points} points; focal error {scores['focal_error_pct']:.3f} %; "
-        f"carm_marker_from_xray error {scores['carm_marker_from_xray_error_mm']:.3f} mm, "
-        f"{scores['carm_marker_from_xray_error_deg']:.4f} deg"
+        f"{result.n_points} points"
     )
+    if scores:
+        print(
+            f"against the twin's truth: focal error {scores['focal_error_pct']:.3f} %; "
+            f"carm_marker_from_xray error {scores['carm_marker_from_xray_error_mm']:.3f} mm, "
+            f"{scores['carm_marker_from_xray_error_deg']:.4f} deg"
+        )
     print(f"wrote {path}")
     return 0
 

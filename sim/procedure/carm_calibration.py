@@ -133,8 +133,15 @@ def take_plate_shots(
                 ).tracker_from_marker,
             )
         )
+    return shots, truth_of(scene, data, exposure)
+
+
+def truth_of(scene: Scene, data: mujoco.MjData, exposure: XrayExposure) -> dict:
+    """The twin's truth of a calibration (sim only): ``K``, ``tracker_from_xray``,
+    ``carm_marker_from_xray`` (mm) and the image chain's blur (px)."""
+    xray_pose = world_from_xray(scene.model, data)
     tracker_from_world = invert(world_from_tracker(scene.scenario.tracker))
-    truth = {
+    return {
         "K": scene.parts.carm.intrinsics(),
         "tracker_from_xray": tracker_from_world @ xray_pose,
         "carm_marker_from_xray": invert(
@@ -143,7 +150,6 @@ def take_plate_shots(
         @ xray_pose,
         "blur_sigma_px": blur_sigma_px(scene.parts.carm, exposure),
     }
-    return shots, truth
 
 
 def score(result, truth: dict, scene: Scene) -> dict:

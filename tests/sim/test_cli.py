@@ -36,12 +36,17 @@ def test_a_run_uses_the_calibration_and_registration_files_it_is_given(tmp_path,
     calibrates nor registers (one test: the calibration costs seconds)."""
     from sim.procedure.setup_files import load_imaging, load_registration
 
-    assert main(["calibrate", "--out", str(tmp_path / "cal")]) == 0
+    # through the twin's devices, a short protocol: 4 poses of 0.5 s of tracker frames (not 8 of
+    # 10 s; the full protocol's figures: test_calibration_bench's slow test, test_procedure)
+    args = ["--poses", "4", "--frames", "30"]
+    assert main(["calibrate", "--out", str(tmp_path / "cal"), *args]) == 0
     cal_file = tmp_path / "cal/calibration.json"
     written = json.loads(cal_file.read_text())
+    assert written["devices"] == {"carm": "sim", "tracker": "sim"}
+    assert written["truth_comparison"]["focal_error_pct"] <= 0.5
     for key in ("K", "distortion", "carm_marker_from_xray", "reprojection_rms_px", "n_points"):
         assert key in written
-    assert len(written["per_pose"]) == 8
+    assert len(written["per_pose"]) == 4
     assert written["reprojection_rms_px"] <= 0.3
     assert written["n_points"] == sum(p["n_points"] for p in written["per_pose"])
     assert main(["register-robot", "--out", str(tmp_path / "reg")]) == 0
