@@ -2,9 +2,11 @@
 
 :class:`IgtlServer` listens on ``host:port`` (18944, OpenIGTLink's registered port, by default)
 and queues each message for the client that connects (3D Slicer's OpenIGTLinkIF, or any
-OpenIGTLink client).  Nothing blocks the caller: with no client connected, pyigtl keeps the
-latest 100 messages and drops older ones.  Transforms are named ``FromToTo`` as PLUS names them
-(``BoneMarkerToTracker`` maps bone-marker coordinates to the tracker's), in mm.
+OpenIGTLink client).  With no client connected, pyigtl keeps the latest 100 messages and drops
+older ones.  Transforms are named ``FromToTo`` as PLUS names them
+(``BoneMarkerToTracker`` maps bone-marker coordinates to the tracker's), in mm.  Poses come every
+cycle and each supersedes the last, so while the client is behind (a backlog of
+:data:`POSE_BACKLOG`) new ones are skipped; a shot or a state is sent whatever the backlog.
 """
 
 from __future__ import annotations
@@ -19,6 +21,10 @@ from hardware.closing import ClosesOnExit
 
 DEFAULT_PORT = 18944
 DRAIN_S = 2.0  # at close, how long queued messages may take to reach a connected client
+# pyigtl queues at most 100 messages and drops the oldest: past this backlog a pose update is
+# skipped (the next cycle's supersedes it), so that a shot or a state is never pushed out
+POSE_BACKLOG = 50
+ROOM_WAIT_S = 1.0  # how long a shot or a state waits for a connected client to make room
 
 __all__ = ["DEFAULT_PORT", "IgtlServer", "plus_name"]
 
@@ -52,7 +58,7 @@ class IgtlServer(ClosesOnExit):
             raise OSError(f"OpenIGTLink port {host}:{port}: {exc.strerror or exc}") from None
         finally:
             self._handlers = handlers
-        self.sent = 0
+        self.sent = self.skipped = 0
 
     @property
     def connected(self) -> bool:
@@ -64,6 +70,9 @@ class IgtlServer(ClosesOnExit):
         matrix = np.asarray(matrix_mm, dtype=float)
         if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
             raise ValueError(f"{name}: a transform is a finite (4, 4) matrix, got {matrix.shape}")
+        if self._backlog() >= POSE_BACKLOG:
+            self.skipped += 1
+            return
         self._send(self._igtl.TransformMessage(matrix, device_name=name))
 
     def send_image(self, name: str, image: np.ndarray, ijk_to_world: np.ndarray) -> None:
@@ -75,11 +84,23 @@ class IgtlServer(ClosesOnExit):
         message = self._igtl.ImageMessage(
             image[np.newaxis], ijk_to_world_matrix=ijk_to_world, device_name=name
         )
-        self._send(message)
+        self._send_kept(message)
 
     def send_string(self, name: str, text: str) -> None:
         """A STRING message ``name``."""
-        self._send(self._igtl.StringMessage(text, device_name=name))
+        self._send_kept(self._igtl.StringMessage(text, device_name=name))
+
+    def _backlog(self) -> int:
+        return len(self._server.outgoing_messages)
+
+    def _send_kept(self, message: Any) -> None:
+        """Send ``message`` once a connected client has left room for it (at most
+        :data:`ROOM_WAIT_S`), so that it is not dropped from a full queue."""
+        room = (self._server.outgoing_messages.maxlen or 100) - 1
+        deadline = time.monotonic() + ROOM_WAIT_S
+        while self.connected and self._backlog() >= room and time.monotonic() < deadline:
+            time.sleep(0.001)
+        self._send(message)
 
     def _send(self, message: Any) -> None:
         if not self._server.send_message(message, wait=False):
