@@ -85,10 +85,18 @@ class NdiTools:
     bone_rom: str = param("", doc="the bone marker's NDI tool definition (.rom)")
     robot_rom: str = param("", doc="the robot marker's NDI tool definition (.rom)")
     carm_rom: str = param("", doc="the C-arm marker's NDI tool definition (.rom)")
+    plate_rom: str = param("", doc="the calibration plate's marker's tool definition (.rom)")
+    ee_rom: str = param("", doc="the temporary emitter marker's tool definition (registration)")
 
     def rom_files(self) -> dict[str, str]:
         """Marker name -> .rom path, for the markers that have one."""
-        named = {"bone": self.bone_rom, "robot": self.robot_rom, "carm": self.carm_rom}
+        named = {
+            "bone": self.bone_rom,
+            "robot": self.robot_rom,
+            "carm": self.carm_rom,
+            "plate": self.plate_rom,
+            "ee": self.ee_rom,
+        }
         return {name: path for name, path in named.items() if path}
 
 

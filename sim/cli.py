@@ -130,6 +130,15 @@ def _parser() -> argparse.ArgumentParser:
     register.add_argument(
         "--seed", type=int, default=0, help="seed of the poses and noise (%(default)s)"
     )
+    register.add_argument("--robot", default="sim", help="sim | serial:URL (%(default)s)")
+    register.add_argument("--tracker", default="sim", help="sim | ndi:WHERE (%(default)s)")
+    register.add_argument("--poses", type=int, default=24, help="joint poses (%(default)s)")
+    register.add_argument(
+        "--frames",
+        type=int,
+        default=240,
+        help="tracker frames averaged per pose (%(default)s: 4 s at 60 Hz)",
+    )
     register.set_defaults(func=_register)
 
     sub.add_parser(
@@ -338,14 +347,48 @@ def _stage_printer(command: str):
 
 
 def _register(args: argparse.Namespace) -> int:
-    from sim.procedure.registration import register_robot
+    """The hand-eye registration through the devices named (``sim.procedure.registration_bench``):
+    with a real one, the console asks for the temporary marker on the emitter."""
+    from hardware.interface import DeviceError
+    from navigation.calibration.hand_eye import HandEyeError
+    from navigation.calibration.procedure import CalibrationError
+    from sim.procedure.registration import HandEyeProtocol, hand_eye_report
+    from sim.procedure.registration_bench import register_on_devices
+    from sim.reports import write_json
 
+    robot_url = args.robot.removeprefix("serial:") if args.robot.startswith("serial:") else None
+    if robot_url is None and args.robot != "sim":
+        print(
+            f"distalnav register-robot: --robot {args.robot}: expected sim or serial:URL",
+            file=sys.stderr,
+        )
+        return 2
+    if not 6 <= args.poses <= 200 or not 1 <= args.frames <= 10_000:
+        print("distalnav register-robot: --poses 6..200 and --frames 1..10000", file=sys.stderr)
+        return 2
     check_out_dir(args.out)
-    report = register_robot(load_scenario(args.scenario), seed=args.seed, out=args.out)
+    remove_stale(args.out / "robot_registration.json")
+    protocol = HandEyeProtocol(n_poses=args.poses, tracker_frames=args.frames)
+    try:
+        bench = register_on_devices(
+            load_scenario(args.scenario),
+            seed=args.seed,
+            robot_url=robot_url,
+            tracker=args.tracker,
+            protocol=protocol,
+        )
+    except (HandEyeError, CalibrationError) as exc:
+        print(f"distalnav register-robot: refused: {exc}", file=sys.stderr)
+        return EXIT_REFUSED
+    except (ValueError, DeviceError, ImportError, EOFError) as exc:
+        print(f"distalnav register-robot: {exc}", file=sys.stderr)
+        return 2
+    report = hand_eye_report(bench.result, bench.scores) | {"devices": bench.devices}
+    path = write_json(args.out / "robot_registration.json", report)
     for key, value in report.items():
         if isinstance(value, float):
             print(f"{key}: {value:.4g}")
-    print(f"wrote {args.out / 'robot_registration.json'}")
+    print(f"wrote {path}")
     return 0
 
 

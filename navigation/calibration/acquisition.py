@@ -52,11 +52,19 @@ class PlateAcquisition:
 
 
 @dataclass(frozen=True)
-class _Devices:
-    imager: XrayImager
+class TrackerFeed:
+    """A tracker, the session clock it stamps on, and a wait of one tracker period (on the bench
+    a sleep; in the twin, simulated time)."""
+
     tracker: Tracker
     clock: Clock
     next_frame: Callable[[], None]
+
+
+@dataclass(frozen=True)
+class _Devices:
+    imager: XrayImager
+    feed: TrackerFeed
 
 
 def acquire_plate_shots(
@@ -73,7 +81,7 @@ def acquire_plate_shots(
     bench a sleep; in the twin, simulated time).  Raises CalibrationError naming the pose that
     failed every take, and why.
     """
-    devices = _Devices(imager, tracker, clock, next_frame)
+    devices = _Devices(imager, TrackerFeed(tracker, clock, next_frame))
     shots = []
     for pose in range(1, acquisition.n_poses + 1):
         shots.append(_one_pose(pose, devices, operator, acquisition))
@@ -99,7 +107,9 @@ def _one_pose(pose: int, devices: _Devices, operator: Operator, acquisition) -> 
 
 
 def _take(devices: _Devices, acquisition: PlateAcquisition) -> PlateShot:
-    poses = averaged_poses(devices, MARKERS, acquisition)
+    poses = averaged_poses(
+        devices.feed, MARKERS, acquisition.tracker_frames, acquisition.max_missing_fraction
+    )
     shot = devices.imager.acquire()
     found = len(detect_beads(shot.image).centres_px)
     if found < acquisition.min_beads:
@@ -108,21 +118,24 @@ def _take(devices: _Devices, acquisition: PlateAcquisition) -> PlateShot:
 
 
 def averaged_poses(
-    devices: _Devices, names: tuple[str, ...], acquisition: PlateAcquisition
+    feed: TrackerFeed, names: tuple[str, ...], frames: int, max_missing_fraction: float
 ) -> dict[str, np.ndarray]:
-    """The mean ``tracker_from_<name>`` (4, 4, mm) of each marker over the acquisition's frames
-    (rotations by scipy's chordal mean); CalibrationError if one was missing too often.
+    """The mean ``tracker_from_<name>`` (4, 4, mm) of each marker over ``frames`` new frames
+    (rotations by scipy's chordal mean); CalibrationError if one was missing in more than
+    ``max_missing_fraction`` of them.
 
     Only frames measured after the averaging started count (one from before shows the plate
     where it was), each once (a tracker polled faster than its rate repeats a frame)."""
     seen: dict[str, list[np.ndarray]] = {name: [] for name in names}
     why: dict[str, str] = {}
-    start, last, used = devices.clock.now_s(), None, 0
-    for _ in range(MAX_POLLS_PER_FRAME * acquisition.tracker_frames):
-        if used == acquisition.tracker_frames:
+    feed.next_frame()
+    feed.tracker.poll()  # the tracker's first frame after a pause: from before it, or none yet
+    start, last, used = feed.clock.now_s(), None, 0
+    for _ in range(MAX_POLLS_PER_FRAME * frames):
+        if used == frames:
             break
-        devices.next_frame()
-        frame = devices.tracker.poll()
+        feed.next_frame()
+        frame = feed.tracker.poll()
         if frame.timestamp_s <= start or frame.timestamp_s == last:
             continue
         last, used = frame.timestamp_s, used + 1
@@ -131,10 +144,9 @@ def averaged_poses(
                 seen[name].append(np.asarray(frame.poses[name], dtype=float))
             else:
                 why[name] = frame.missing.get(name, "not in the frame")
-    if used < acquisition.tracker_frames:
-        wanted = acquisition.tracker_frames
-        raise CalibrationError(f"the tracker gave {used} new frames of the {wanted} wanted")
-    least = int(np.ceil((1.0 - acquisition.max_missing_fraction) * used))
+    if used < frames:
+        raise CalibrationError(f"the tracker gave {used} new frames of the {frames} wanted")
+    least = int(np.ceil((1.0 - max_missing_fraction) * used))
     for name, poses in seen.items():
         if len(poses) < least:
             raise CalibrationError(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 
@@ -9,6 +10,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from hardware.emulator.emulator import RobotEmulator
+from hardware.emulator.streams import SocketServerStream
+from models.catalogue import load_part
+from sim.backends.robot import SimRobot
 from sim.cli import EXIT_REFUSED, main
 from sim.experiments.bench import bench_drr
 
@@ -30,7 +35,13 @@ def test_an_unknown_scenario_key_is_refused_by_name(tmp_path, capsys):
     assert not (tmp_path / "x.xml").exists()
 
 
-def test_a_run_uses_the_calibration_and_registration_files_it_is_given(tmp_path, capsys):
+def _never(*args, **kwargs):
+    raise AssertionError("the twin's robot was commanded")
+
+
+def test_a_run_uses_the_calibration_and_registration_files_it_is_given(
+    tmp_path, capsys, monkeypatch
+):
     """`calibrate` writes the calibration and its figures, `register-robot` the registration;
     `run --calibration --registration` reads them back (the same K, pose and blur) and neither
     calibrates nor registers (one test: the calibration costs seconds)."""
@@ -49,8 +60,23 @@ def test_a_run_uses_the_calibration_and_registration_files_it_is_given(tmp_path,
     assert len(written["per_pose"]) == 4
     assert written["reprojection_rms_px"] <= 0.3
     assert written["n_points"] == sum(p["n_points"] for p in written["per_pose"])
-    assert main(["register-robot", "--out", str(tmp_path / "reg")]) == 0
+    # the registration drives the firmware emulator over a socket; the twin only mirrors the
+    # joints it reports (its own robot must never be commanded)
+    stream = SocketServerStream("127.0.0.1", 0)
+    emulator = RobotEmulator(stream, load_part("robots", "bartlab_4dof")).start()
+    monkeypatch.setattr(SimRobot, "move_to", _never)
+    monkeypatch.setattr("sys.stdin", io.StringIO("\n"))  # Enter: the marker is on the emitter
+    try:
+        robot = ["--robot", f"serial:{stream.url}", "--poses", "6", "--frames", "5"]
+        assert main(["register-robot", "--out", str(tmp_path / "reg"), *robot]) == 0
+    finally:
+        emulator.stop()
+        monkeypatch.undo()
+    moves = [c for c in emulator.executed() if "move" in str(c).lower()]
+    assert len(moves) >= 6  # home and the six poses
+    assert "fix the temporary marker on the laser emitter" in capsys.readouterr().out
     reg_file = tmp_path / "reg/robot_registration.json"
+    assert json.loads(reg_file.read_text())["devices"]["robot"] == f"serial:{stream.url}"
     imaging = load_imaging(cal_file)
     np.testing.assert_array_equal(imaging.K, written["K"])
     assert imaging.size_px == (1024, 1024) and imaging.blur_sigma_px == written["blur_sigma_px"]

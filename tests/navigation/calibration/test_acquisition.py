@@ -13,18 +13,7 @@ from navigation.calibration.beads import detect_beads
 from navigation.calibration.procedure import CalibrationError
 from navigation.geometry import make_transform
 
-PERIOD_S = 1.0 / 60.0
-
-
-class Clock:
-    def __init__(self) -> None:
-        self.t = 0.0
-
-    def now_s(self) -> float:
-        return self.t
-
-    def tick(self) -> None:
-        self.t += PERIOD_S
+from .fake_clock import Clock
 
 
 class Tracker:
