@@ -24,13 +24,12 @@ ROOT = Path(__file__).parent
 # it is computed once.
 SHARED = {
     # the blur the C-arm calibration measures on the no-distortion default scenario (8 plate
-    # shots calibrated: ~8 s), and the adversarial shots of tests/conftest.py
+    # shots calibrated: ~8 s)
     "recovery-blur": (
         "tests/navigation/recovery/test_model.py",
         "tests/navigation/recovery/test_twoshot.py",
         "tests/sim/experiments/test_experiment_cli.py",
         "tests/sim/experiments/test_bench_recovery.py",
-        "tests/sim/cases/test_adversarial.py",
     ),
 }
 
@@ -46,6 +45,7 @@ LONGEST = (
     "tests/sim/procedure/test_serial_run.py",
     "tests/sim/test_cli.py",
     "tests/sim/procedure/test_reproducible_run.py",
+    "tests/sim/procedure/test_igtl_feed.py",
     "tests/sim/xray/test_render.py",
     "tests/navigation/calibration/test_blur.py",
     "tests/navigation/recovery/test_toolcurve.py",

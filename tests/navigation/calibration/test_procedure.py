@@ -86,14 +86,14 @@ def _uniform(shot: PlateShot, level: int) -> PlateShot:
 
 def test_blank_or_saturated_shots_are_skipped_with_their_reason(setup):
     """All shots bad: refused with the reason; the first blank and the second saturated: both
-    skipped with their reasons, the calibration made from the rest (one calibration for both
-    kinds, as each costs seconds)."""
+    skipped with their reasons, the calibration made from the next four (one calibration for
+    both kinds, as each costs seconds)."""
     scene, shots, _ = setup
     for level, reason in BAD_SHOTS.items():
         with pytest.raises(CalibrationError, match=reason):
             calibrate_from_plate_shots([_uniform(s, level) for s in shots], scene.parts.plate)
     bad = [_uniform(shot, level) for shot, level in zip(shots, BAD_SHOTS, strict=False)]
-    mixed = calibrate_from_plate_shots([*bad, *shots[len(bad) :]], scene.parts.plate)
+    mixed = calibrate_from_plate_shots([*bad, *shots[len(bad) : 6]], scene.parts.plate)
     for pose, reason in zip(mixed.poses, BAD_SHOTS.values(), strict=False):
         assert reason in pose.skipped_reason
         assert pose.n_points == 0
