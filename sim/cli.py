@@ -246,6 +246,10 @@ def _run(args: argparse.Namespace) -> int:
     elif args.robot != "sim":
         print(f"distalnav run: --robot {args.robot}: expected sim or serial:URL", file=sys.stderr)
         return 2
+    refusal = _setup_for_devices(args, robot_url)
+    if refusal:
+        print(f"distalnav run: {refusal}", file=sys.stderr)
+        return 2
     overrides = {} if args.seed is None else {"seed": args.seed}
     scenario = load_scenario(args.scenario, **overrides)
     given = _given_setup(args, parts(scenario).carm.image_size_px)
@@ -304,6 +308,35 @@ def _igtl_feed(port: int | None, carm):
     with IgtlServer(port) as server:
         print(f"distalnav run: OpenIGTLink on {server.host}:{port}", file=sys.stderr, flush=True)
         yield IgtlFeed(server, carm.source_to_image_mm)
+
+
+def _setup_for_devices(args: argparse.Namespace, robot_url: str | None) -> str:
+    """Why the run cannot set itself up in the twin for the devices named ("" if it can).
+
+    A real tracker measures neither the twin's plate nor its robot: the calibration and the
+    registration must be the files made with it.  A real C-arm or robot without a file is only
+    warned of: the twin's own calibration is right for a replay of the twin's shots, its
+    registration for the firmware emulator."""
+    real_tracker = args.tracker.startswith(("camera:", "ndi:"))
+    if real_tracker and (args.calibration is None or args.registration is None):
+        return (
+            f"--tracker {args.tracker}: the C-arm calibration and the robot registration must be "
+            "made with this tracker: give --calibration FILE and --registration FILE (distalnav "
+            f"calibrate / register-robot --tracker {args.tracker})"
+        )
+    if args.carm != "sim" and args.calibration is None:
+        print(
+            f"distalnav run: warning: --carm {args.carm} without --calibration: the twin "
+            "calibrates its own C-arm, right only for a replay of the twin's shots",
+            file=sys.stderr,
+        )
+    if robot_url is not None and args.registration is None:
+        print(
+            f"distalnav run: warning: --robot {args.robot} without --registration: the robot "
+            "marker is registered in the twin, right only for the firmware emulator",
+            file=sys.stderr,
+        )
+    return ""
 
 
 def _same(a: str | Path, b: Path) -> bool:

@@ -132,6 +132,7 @@ def test_a_run_writes_its_report_table_and_shots_which_replay_to_the_same_answer
     shots = sorted((first / "shots").glob("*.dcm"))
     assert [p.name for p in shots] == ["shot_001.dcm"]
     assert main([*args, "--out", str(second), "--carm", f"dicom:{first / 'shots'}"]) == 0
+    assert "right only for a replay of the twin's shots" in capsys.readouterr().err
     a, b = (json.loads((out / "report.json").read_text()) for out in (first, second))
     assert a["holes"] == b["holes"] and a["status"] == "guided"
     written = [pydicom.dcmread(out / "shots/shot_001.dcm") for out in (first, second)]
@@ -150,6 +151,17 @@ def test_run_refuses_an_unknown_device_naming_the_flag(tmp_path, capsys, flag, v
     args = ["run", "--scenario", str(_fast_scenario(tmp_path)), "--out", str(tmp_path)]
     assert main([*args, flag, value]) == 2
     assert flag in capsys.readouterr().err
+
+
+def test_a_real_tracker_needs_the_calibration_and_registration_made_with_it(tmp_path, capsys):
+    """The twin cannot calibrate or register with a tracker it does not simulate: refused before
+    any device is opened, naming the files and the commands that make them."""
+    cal = tmp_path / "calibration.json"
+    args = ["run", "--tracker", "ndi:dummy", "--out", str(tmp_path / "run")]
+    assert main([*args, "--calibration", str(cal)]) == 2
+    err = capsys.readouterr().err
+    assert "--registration FILE" in err and "register-robot --tracker ndi:dummy" in err
+    assert not (tmp_path / "run").exists()
 
 
 def test_a_refused_run_exits_3_and_replaces_an_earlier_report(tmp_path, capsys):
