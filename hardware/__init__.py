@@ -11,5 +11,7 @@ Imports ``models`` only.  The sim backends in ``sim/`` implement the same interf
   (``DicomFolderImager``); ``dicom_shot``: a shot as a DICOM file, its technique and geometry;
 - ``ndi_tracker``: an NDI tracker through scikit-surgerynditracker (``NdiTracker``, the ``ndi``
   extra); ``igtl``: an OpenIGTLink server (``IgtlServer``, pyigtl);
+- ``devices``: opening each real device from its command-line spec (``open_carm``,
+  ``open_tracker``, ``open_robot``);
 - ``clock``: the real session clock (``MonotonicClock``); ``video``: OpenCV capture helpers.
 """

@@ -85,10 +85,10 @@ def register_on_devices(
     twin_robot = SimRobot(he.model, data, part, clock)
     robot: Robot = twin_robot
     if robot_url is not None:
-        from hardware.serial_robot.driver import SerialRobot
+        from hardware.devices import open_robot
         from sim.backends.mirrored_robot import MirroredRobot
 
-        robot = MirroredRobot(SerialRobot(robot_url, part), twin_robot)
+        robot = MirroredRobot(open_robot(f"serial:{robot_url}", part), twin_robot)
     source: Tracker = (
         _twin_tracker(he, data, rng, clock)
         if tracker == "sim"

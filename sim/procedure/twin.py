@@ -93,10 +93,12 @@ class Twin:
         self.sim_robot = SimRobot(self.model, self.data, parts.robot, self.clock)
         self.robot = self.sim_robot
         if robot_url is not None:  # a real robot commands, the twin mirrors it
-            from hardware.serial_robot.driver import SerialRobot
+            from hardware.devices import open_robot
             from sim.backends.mirrored_robot import MirroredRobot
 
-            self.robot = MirroredRobot(SerialRobot(robot_url, parts.robot), self.sim_robot)
+            self.robot = MirroredRobot(
+                open_robot(f"serial:{robot_url}", parts.robot), self.sim_robot
+            )
         self.imager = SimXrayImager(self.scene, self.data, self.scenario.xray, rng_xray, self.clock)
         self.devices = Devices(
             clock=self.clock,
