@@ -13,5 +13,6 @@ Imports ``models`` only.  The sim backends in ``sim/`` implement the same interf
   extra); ``igtl``: an OpenIGTLink server (``IgtlServer``, pyigtl);
 - ``devices``: opening each real device from its command-line spec (``open_carm``,
   ``open_tracker``, ``open_robot``);
+- ``console``: the operator at the console (``ConsoleOperator``) for the bench's acquisitions;
 - ``clock``: the real session clock (``MonotonicClock``); ``video``: OpenCV capture helpers.
 """

@@ -10,6 +10,7 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede importing mujoco
 
+from hardware.igtl import DEFAULT_PORT as IGTL_PORT
 from models.config import ConfigError
 from models.scenario import load_scenario, parts
 from sim.outputs import check_out_dir, check_out_file, remove_stale
@@ -110,10 +111,11 @@ def _parser() -> argparse.ArgumentParser:
         "--igtl",
         type=int,
         nargs="?",
-        const=18944,
+        const=IGTL_PORT,
         metavar="PORT",
         help="serve the markers, holes, laser, shots and state over OpenIGTLink on "
-        "127.0.0.1:PORT while the run goes (3D Slicer's OpenIGTLinkIF; PORT 18944 if not given)",
+        f"127.0.0.1:PORT while the run goes (3D Slicer's OpenIGTLinkIF; PORT {IGTL_PORT} if not "
+        "given)",
     )
     run.add_argument("--robot", default="sim", help="sim | serial:URL (%(default)s)")
     run.add_argument(
@@ -240,19 +242,15 @@ def _run(args: argparse.Namespace) -> int:
     from sim.procedure.trial import run_trial
     from sim.reports import write_json
 
-    robot_url = None
-    if args.robot.startswith("serial:"):
-        robot_url = args.robot.removeprefix("serial:")
-    elif args.robot != "sim":
-        print(f"distalnav run: --robot {args.robot}: expected sim or serial:URL", file=sys.stderr)
-        return 2
+    robot_url = _robot_url(args.robot)
     refusal = _setup_for_devices(args, robot_url)
     if refusal:
         print(f"distalnav run: {refusal}", file=sys.stderr)
         return 2
     overrides = {} if args.seed is None else {"seed": args.seed}
     scenario = load_scenario(args.scenario, **overrides)
-    given = _given_setup(args, parts(scenario).carm.image_size_px)
+    carm = parts(scenario).carm
+    given = _given_setup(args, carm.image_size_px)
     check_out_dir(args.out)
     if args.carm.startswith("dicom:") and _same(
         args.carm.removeprefix("dicom:"), args.out / "shots"
@@ -264,7 +262,7 @@ def _run(args: argparse.Namespace) -> int:
     old_shots = sorted((args.out / "shots").glob("shot_*.dcm"))
     remove_stale(args.out / "report.json", args.out / "run.rrd", *old_shots)
     try:
-        with _igtl_feed(args.igtl, parts(scenario).carm) as feed:
+        with _igtl_feed(args.igtl, carm) as feed:
             result = run_trial(
                 scenario,
                 args.method,
@@ -339,6 +337,15 @@ def _setup_for_devices(args: argparse.Namespace, robot_url: str | None) -> str:
     return ""
 
 
+def _robot_url(spec: str) -> str | None:
+    """The URL of ``--robot serial:URL``, None for ``sim``; ConfigError (exit 2) otherwise."""
+    if spec == "sim":
+        return None
+    if spec.startswith("serial:") and spec != "serial:":
+        return spec.removeprefix("serial:")
+    raise ConfigError(f"--robot {spec}: expected sim or serial:URL")
+
+
 def _same(a: str | Path, b: Path) -> bool:
     return Path(a).resolve() == b.resolve()
 
@@ -389,13 +396,7 @@ def _register(args: argparse.Namespace) -> int:
     from sim.procedure.registration_bench import register_on_devices
     from sim.reports import write_json
 
-    robot_url = args.robot.removeprefix("serial:") if args.robot.startswith("serial:") else None
-    if robot_url is None and args.robot != "sim":
-        print(
-            f"distalnav register-robot: --robot {args.robot}: expected sim or serial:URL",
-            file=sys.stderr,
-        )
-        return 2
+    robot_url = _robot_url(args.robot)
     if not 6 <= args.poses <= 200 or not 1 <= args.frames <= 10_000:
         print("distalnav register-robot: --poses 6..200 and --frames 1..10000", file=sys.stderr)
         return 2

@@ -9,8 +9,8 @@ robot it mirrors, or its own); a shot from a real C-arm has no truth in the twin
 
 from __future__ import annotations
 
-from hardware.devices import open_carm, open_tracker
-from hardware.interface import Clock, Tracker, XrayImager
+from hardware.devices import open_tracker
+from hardware.interface import Clock, Tracker
 from models.scenario import NdiTools, ScenarioParts
 from navigation.tracking import CameraTracker, StereoRig
 
@@ -26,8 +26,3 @@ def real_tracker(
         return device
     markers = {name: parts.markers[name] for name in TRACKED}
     return CameraTracker(device, StereoRig.from_camera(parts.stereo_camera), markers)
-
-
-def real_imager(spec: str, clock: Clock) -> XrayImager:
-    """The imager of ``--carm video:INDEX`` or ``--carm dicom:DIR``; ValueError otherwise."""
-    return open_carm(spec, clock)

@@ -11,20 +11,20 @@ against the twin's truth.
 from __future__ import annotations
 
 import contextlib
-import sys
 import time
 from dataclasses import dataclass
-from typing import TextIO
 
 import mujoco
 import numpy as np
 
+from hardware.console import ConsoleOperator
+from hardware.devices import open_carm
 from hardware.interface import Tracker, XrayImager
 from models.scenario import Scenario
 from navigation.calibration.acquisition import MARKERS, PlateAcquisition, acquire_plate_shots
 from navigation.calibration.procedure import CarmCalibrationResult, calibrate_from_plate_shots
 from sim.backends.clock import SimClock
-from sim.backends.devices import real_imager, real_tracker
+from sim.backends.devices import real_tracker
 from sim.backends.pose_tracker import SimPoseTracker
 from sim.backends.xray_imager import SimXrayImager
 from sim.procedure.carm_calibration import (
@@ -38,21 +38,6 @@ from sim.scene import build_scene, names
 from sim.scene.state import place_mocap
 from sim.scene.tracker import world_from_tracker
 from sim.xray.render import world_from_xray
-
-
-class ConsoleOperator:
-    """A person at the console: each request is printed and waits for Enter."""
-
-    def __init__(self, stdin: TextIO | None = None, stdout: TextIO | None = None) -> None:
-        self.stdin, self.stdout = stdin or sys.stdin, stdout or sys.stdout
-
-    def request(self, instruction: str) -> None:
-        print(f"{instruction}; then press Enter", file=self.stdout, flush=True)
-        if not self.stdin.readline():
-            raise EOFError("the operator's input ended before the calibration did")
-
-    def tell(self, message: str) -> None:
-        print(message, file=self.stdout, flush=True)
 
 
 class TwinTechnician:
@@ -111,7 +96,7 @@ def calibrate_on_devices(
     imager: XrayImager = (
         SimXrayImager(scene, data, scenario.xray, rng, clock)
         if carm == "sim"
-        else real_imager(carm, clock)
+        else open_carm(carm, clock)
     )
     source: Tracker = (
         _twin_tracker(scene, data, rng, clock)

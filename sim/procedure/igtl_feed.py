@@ -25,6 +25,7 @@ from hardware.igtl import IgtlServer, plus_name
 from hardware.interface import Devices, TrackerFrame, XrayShot
 from navigation.geometry import Axis
 from navigation.guidance.controller import Cycle, GuidanceController
+from sim.scene.shapes import frame_from_axes
 
 TRACKER = "tracker"
 
@@ -108,15 +109,11 @@ def detector_plane(K: np.ndarray, source_to_image_mm: float) -> np.ndarray:
 
 
 def _pose(axis: Axis) -> np.ndarray:
-    """(4, 4) a frame with z along ``axis`` and its origin at the axis's point."""
+    """(4, 4) a frame with z along ``axis`` and its origin at the axis's point (mm), in the
+    axis's frame; x along that frame's basis vector most across the axis."""
     z = axis.direction
     hint = np.eye(3)[int(np.argmin(np.abs(z)))]
-    x = hint - z * (hint @ z)
-    x /= np.linalg.norm(x)
-    pose = np.eye(4)
-    pose[:3, :3] = np.column_stack([x, np.cross(z, x), z])
-    pose[:3, 3] = axis.point_mm
-    return pose
+    return frame_from_axes(hint - z * (hint @ z), z, axis.point_mm)
 
 
 class _Tee:

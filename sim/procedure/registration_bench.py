@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hardware.console import ConsoleOperator
 from hardware.interface import Robot, Tracker
 from models.scenario import Scenario
 from navigation.calibration.acquisition import TrackerFeed
@@ -30,7 +31,6 @@ from sim.backends.clock import SimClock
 from sim.backends.devices import real_tracker
 from sim.backends.pose_tracker import SimPoseTracker
 from sim.backends.robot import SimRobot
-from sim.procedure.calibration_bench import ConsoleOperator
 from sim.procedure.registration import (
     HandEyeProtocol,
     hand_eye_scene,

@@ -13,11 +13,12 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from hardware.devices import open_carm
 from hardware.interface import Devices
 from models.nail import NailDeformation
 from models.scenario import Scenario
 from sim.backends.clock import SimClock
-from sim.backends.devices import real_imager, real_tracker
+from sim.backends.devices import real_tracker
 from sim.backends.drill_sensor import SimDrillSensor
 from sim.backends.pose_tracker import SimPoseTracker
 from sim.backends.robot import SimRobot
@@ -102,7 +103,7 @@ class Twin:
         self.imager = SimXrayImager(self.scene, self.data, self.scenario.xray, rng_xray, self.clock)
         self.devices = Devices(
             clock=self.clock,
-            imager=self.imager if carm == "sim" else real_imager(carm, self.clock),
+            imager=self.imager if carm == "sim" else open_carm(carm, self.clock),
             tracker=self.tracker
             if tracker == "sim"
             else real_tracker(tracker, parts, self.clock, self.scenario.tracker.ndi),

@@ -6,9 +6,10 @@ import io
 
 import pytest
 
+from hardware.console import ConsoleOperator
 from models.scenario import load_scenario
 from navigation.calibration.procedure import CalibrationError
-from sim.procedure.calibration_bench import ConsoleOperator, calibrate_on_devices
+from sim.procedure.calibration_bench import calibrate_on_devices
 from sim.procedure.carm_calibration import PlateProtocol
 
 
