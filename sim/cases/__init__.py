@@ -10,7 +10,7 @@ it.
 from sim.cases.adversarial import ADVERSARIAL_KINDS, AdversarialCase, adversarial_cases
 from sim.cases.draws import KRETTEK, case_scenario, draw_deformation, no_distortion
 from sim.cases.recovery import RecoveryCase, make_cases
-from sim.cases.scoring import MethodScore, axis_errors, score_method
+from sim.cases.scoring import CaseOutcome, MethodScore, axis_errors, score_method
 from sim.cases.truth import true_axes_xray
 from sim.cases.two_shot import TwoShotCase, make_two_shot_cases
 
@@ -18,6 +18,7 @@ __all__ = [
     "ADVERSARIAL_KINDS",
     "KRETTEK",
     "AdversarialCase",
+    "CaseOutcome",
     "MethodScore",
     "RecoveryCase",
     "TwoShotCase",

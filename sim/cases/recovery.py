@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from models.carm import XrayExposure
 from models.nail import NailDeformation
 from models.scenario import Scenario, load_scenario
 from navigation.geometry import Axis
@@ -30,6 +31,7 @@ class RecoveryCase:
     deformation: NailDeformation
     angular_deg: float
     orbital_deg: float
+    exposure: XrayExposure | None = None  # the shot's own (drawn) physics, for its report row
 
 
 def make_cases(
@@ -59,6 +61,7 @@ def make_cases(
                 scenario.nail.deformation,
                 scenario.carm.angular_deg,
                 scenario.carm.orbital_deg,
+                scenario.xray,
             )
         )
     return cases

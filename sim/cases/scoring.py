@@ -16,6 +16,14 @@ def axis_errors(estimate: Axis, truth: Axis) -> tuple[float, float]:
 
 
 @dataclass(frozen=True)
+class CaseOutcome:
+    """One case's answer: the refusal's reason, or each guided hole's (angle deg, position mm)."""
+
+    reason: str | None
+    holes: dict[str, tuple[float, float]]
+
+
+@dataclass(frozen=True)
 class MethodScore:
     """A method over a set of cases: per-hole errors of its estimates and its refusals."""
 
@@ -24,6 +32,7 @@ class MethodScore:
     refused: int
     cases: int
     reasons: tuple[str, ...]
+    outcomes: tuple[CaseOutcome, ...] = ()  # one per case, in the cases' order
 
     def false_positives(self, max_angle_deg: float = 1.0, max_position_mm: float = 1.0) -> int:
         """Estimates worse than the limits: each should have been a refusal."""
@@ -48,15 +57,21 @@ def score_method(recover, cases: list) -> MethodScore:
     """Run ``recover(case) -> Recovery`` on every case and score its axes against the case's
     ``truth_xray`` (a :class:`~sim.cases.recovery.RecoveryCase` or a
     :class:`~sim.cases.two_shot.TwoShotCase`)."""
-    angles, positions, reasons, refused = [], [], [], 0
+    outcomes = []
     for case in cases:
         result = recover(case)
         if not result.ok:
-            refused += 1
-            reasons.append(result.reason or "")
+            outcomes.append(CaseOutcome(result.reason or "", {}))
             continue
-        for hole in result.holes:
-            angle, position = axis_errors(hole.axis_xray, case.truth_xray[hole.name])
-            angles.append(angle)
-            positions.append(position)
-    return MethodScore(np.array(angles), np.array(positions), refused, len(cases), tuple(reasons))
+        errors = {h.name: axis_errors(h.axis_xray, case.truth_xray[h.name]) for h in result.holes}
+        outcomes.append(CaseOutcome(None, errors))
+    errors = [e for o in outcomes for e in o.holes.values()]
+    reasons = tuple(o.reason for o in outcomes if o.reason is not None)
+    return MethodScore(
+        np.array([a for a, _ in errors]),
+        np.array([d for _, d in errors]),
+        len(reasons),
+        len(cases),
+        reasons,
+        tuple(outcomes),
+    )

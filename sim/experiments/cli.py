@@ -137,7 +137,8 @@ def run_adversarial_command(args: argparse.Namespace) -> int:
 def _write(path: Path, report: dict) -> int:
     from sim.reports import write_json
 
-    print(json.dumps({k: v for k, v in report.items() if k != "kinds"}, indent=1))
+    # the per-kind and per-shot rows are in the file only
+    print(json.dumps({k: v for k, v in report.items() if k not in ("kinds", "rows")}, indent=1))
     for kind, row in report.get("kinds", {}).items():
         print(f"{kind}: {row['shots']} shots, {row['refused']} refused, "
               f"{row['false_positives']} false positive(s)")  # fmt: skip

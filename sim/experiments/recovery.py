@@ -11,10 +11,13 @@ import time
 
 import numpy as np
 
+from models.carm import XrayExposure
 from models.catalogue import load_part
 from models.scenario import Scenario, parts
 from sim.cases import (
+    CaseOutcome,
     MethodScore,
+    RecoveryCase,
     TwoShotCase,
     adversarial_cases,
     axis_errors,
@@ -26,7 +29,7 @@ from sim.cases import (
 from sim.procedure.methods import case_imaging, recoverer_for
 from sim.procedure.setup import measured_blur_px
 
-__all__ = ["run_adversarial", "run_recovery_sweep", "run_two_shot_sweep"]
+__all__ = ["physics_row", "run_adversarial", "run_recovery_sweep", "run_two_shot_sweep", "shot_row"]
 
 
 def _case_recoverer(method: str, base: Scenario, shots: int = 1):
@@ -71,7 +74,7 @@ def run_recovery_sweep(
     """
     base = no_distortion(base)
     recoverer, imaging = _case_recoverer(method, base)
-    scores, reasons, seconds = [], [], 0.0
+    scores, reasons, rows, seconds = [], [], [], 0.0
     for k, start in enumerate(range(0, n, batch)):
         cases = make_cases(
             min(batch, n - start), seed + k, carm_range_deg, base, physics, deformation_range_sd
@@ -81,6 +84,10 @@ def run_recovery_sweep(
         seconds += time.perf_counter() - t0
         scores.append(score)
         reasons.extend(score.reasons)
+        rows.extend(
+            shot_row(start + i, seed + k, case, outcome)
+            for i, (case, outcome) in enumerate(zip(cases, score.outcomes, strict=True))
+        )
     total = _totals(scores, n)
     summary = total.summary()
     summary |= {"method": method, "seed": seed, "carm_range_deg": carm_range_deg}
@@ -90,7 +97,49 @@ def run_recovery_sweep(
     )
     summary |= {"seconds_per_shot": seconds / n, "holes_scored": int(total.angle_deg.size)}
     summary["refusal_reasons"] = sorted(set(reasons))
+    summary["rows"] = rows
     return summary
+
+
+def shot_row(index: int, batch_seed: int, case: RecoveryCase, outcome: CaseOutcome) -> dict:
+    """One shot's line of the experiment's JSON: what was drawn (the C-arm's rotation, the
+    deformation, the shot's physics) and what the method answered, scored against the truth
+    (a false positive: a guided hole past 1 deg or 1 mm)."""
+    deformation = case.deformation
+    row = {
+        "shot": index,
+        "batch_seed": batch_seed,
+        "angular_deg": case.angular_deg,
+        "orbital_deg": case.orbital_deg,
+        "deformation": {
+            "lateral_mm": deformation.lateral_mm,
+            "dorsal_mm": deformation.dorsal_mm,
+            "torsion_deg": deformation.torsion_deg,
+        },
+        "physics": None if case.exposure is None else physics_row(case.exposure),
+        "refused": outcome.reason,
+        "holes": {
+            name: {"angle_deg": a, "position_mm": d, "false_positive": a > 1.0 or d > 1.0}
+            for name, (a, d) in outcome.holes.items()
+        },
+    }
+    return row
+
+
+def physics_row(exposure: XrayExposure) -> dict:
+    """The exposure's settings that a physics-mismatch case draws (:mod:`sim.cases.physics`)."""
+    if exposure.physics != "realistic":
+        return {"physics": exposure.physics, "photons_per_pixel": exposure.photons_per_pixel}
+    return {
+        "physics": exposure.physics,
+        "kvp": exposure.source.kvp,
+        "spr_no_grid": exposure.scatter.spr_no_grid,
+        "grid": exposure.scatter.grid,
+        "glare_fraction": exposure.intensifier.glare_fraction,
+        "mtf_at_1lpmm": exposure.intensifier.mtf_at_1lpmm,
+        "edge_gain": exposure.video.edge_gain,
+        "photons_per_pixel": exposure.photons_per_pixel,
+    }
 
 
 def run_adversarial(method: str = "model", seed: int = 0, per_kind: int = 6) -> dict:

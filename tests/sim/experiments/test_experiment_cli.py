@@ -31,13 +31,19 @@ def test_recovery_writes_the_figures_of_its_shots(tmp_path, capsys):
     assert 0 <= report["refused"] <= 2 and report["false_positives"] == 0
     assert isinstance(report["refusal_reasons"], list)
     assert report["holes_scored"] == 2 * (2 - report["refused"])
+    rows = report["rows"]  # a line per shot: what was drawn and what the method answered
+    assert [r["shot"] for r in rows] == [0, 1] and {r["batch_seed"] for r in rows} == {3}
+    assert sum(r["refused"] is not None for r in rows) == report["refused"]
+    assert sum(len(r["holes"]) for r in rows) == report["holes_scored"]
+    assert all(r["physics"]["physics"] == "ideal" and abs(r["angular_deg"]) <= 10 for r in rows)
+    printed = capsys.readouterr().out
+    assert '"rows"' not in printed and str(out) in printed  # the figures on screen, rows in file
     _finite(report, ("seconds_per_shot",))
     assert 0.0 < report["seconds_per_shot"] < 60.0
     if report["holes_scored"]:
         _finite(report, FIGURES)
         assert report["angle_mean_deg"] <= report["angle_p95_deg"] < 1.0
         assert report["position_mean_mm"] <= report["position_p95_mm"] < 1.0
-    assert str(out) in capsys.readouterr().out
 
 
 def test_recovery_of_two_shot_pairs(tmp_path):
