@@ -335,6 +335,7 @@ def _estimate(name: str, view: HoleView, best: PieceFit, margin: float) -> HoleE
         direction = -direction
     offset = point - view.centre
     moved = float(np.linalg.norm(offset - view.ray * (offset @ view.ray)))
+    axis_sd_deg, position_sd_mm = axis_spread(best.pose_covariance, direction)
     return HoleEstimate(
         name,
         Axis(point, direction),
@@ -347,5 +348,17 @@ def _estimate(name: str, view: HoleView, best: PieceFit, margin: float) -> HoleE
             "n_px": float(best.n_px),
             "noise_sqrt_counts": view.roi.noise,
             "blur_px": float(best.extras[extra_names().index("s_b")]),
+            "axis_sd_deg": axis_sd_deg,
+            "position_sd_mm": position_sd_mm,
         },
     )
+
+
+def axis_spread(pose_covariance: np.ndarray, direction: np.ndarray) -> tuple[float, float]:
+    """(deg, mm) the fit's 1-sd spread of a hole's axis direction and of its centre across the
+    axis, from the pose's covariance (6, 6; ``tau`` mm, ``omega`` rad) and the axis's unit
+    ``direction`` (3,): the root of the covariance's trace across the axis."""
+    across = np.eye(3) - np.outer(direction, direction)
+    rotation = float(np.trace(across @ pose_covariance[3:, 3:] @ across))
+    shift = float(np.trace(across @ pose_covariance[:3, :3] @ across))
+    return float(np.degrees(np.sqrt(max(rotation, 0.0)))), float(np.sqrt(max(shift, 0.0)))

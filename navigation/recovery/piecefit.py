@@ -329,8 +329,11 @@ def _background_basis(s, c, half_s, half_c, n_intervals: int, degree: int):
 class PieceFit:
     """One fitted piece: ``xray_from_hole`` (4, 4; z the hole axis, x the nail toward proximal),
     cost (Poisson deviance with the priors, noise variances), chi (Pearson residual RMS),
-    pixel count,
-    background coefficients and the Gauss-Newton normal matrix of the pose (6, 6) at the fit."""
+    pixel count, background coefficients, and the pose's covariance (6, 6; ``tau`` mm then
+    ``omega`` rad, ``xray`` axes) at the fit: the pose block of the inverse of the whole
+    Gauss-Newton normal matrix (the extras and the background marginalised), scaled by
+    ``chi^2`` where the residuals exceed the noise.  It assumes independent pixels; a chain's
+    light spread correlates neighbours, so it is a lower bound of the fit's spread."""
 
     xray_from_hole: np.ndarray
     cost: float
@@ -338,7 +341,7 @@ class PieceFit:
     n_px: int
     background: np.ndarray
     iterations: int
-    normal_matrix: np.ndarray
+    pose_covariance: np.ndarray
     extras: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
@@ -474,7 +477,15 @@ def fit_piece(
             break
         r, _, (a, g), cost = with_priors(state, True)
     chi = float(np.sqrt(np.mean(r**2)))  # Pearson residual RMS: 1 if it fits
-    normal = a[:6, :6].copy()
+    covariance = _pose_covariance(a) * max(chi, 1.0) ** 2
     return PieceFit(
-        state.pose, cost, chi, int(r.size), state.beta, iterations, normal, state.extras
+        state.pose, cost, chi, int(r.size), state.beta, iterations, covariance, state.extras
     )
+
+
+def _pose_covariance(normal: np.ndarray) -> np.ndarray:
+    """The pose block (6, 6) of ``normal``'s inverse (infinite where it is singular)."""
+    try:
+        return np.linalg.inv(normal)[:6, :6]
+    except np.linalg.LinAlgError:
+        return np.full((6, 6), np.inf)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -17,10 +17,12 @@ def axis_errors(estimate: Axis, truth: Axis) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class CaseOutcome:
-    """One case's answer: the refusal's reason, or each guided hole's (angle deg, position mm)."""
+    """One case's answer: the refusal's reason, or each guided hole's (angle deg, position mm)
+    and the method's own quality figures of it."""
 
     reason: str | None
     holes: dict[str, tuple[float, float]]
+    quality: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,7 @@ def score_method(recover, cases: list) -> MethodScore:
             outcomes.append(CaseOutcome(result.reason or "", {}))
             continue
         errors = {h.name: axis_errors(h.axis_xray, case.truth_xray[h.name]) for h in result.holes}
-        outcomes.append(CaseOutcome(None, errors))
+        outcomes.append(CaseOutcome(None, errors, {h.name: dict(h.quality) for h in result.holes}))
     errors = [e for o in outcomes for e in o.holes.values()]
     reasons = tuple(o.reason for o in outcomes if o.reason is not None)
     return MethodScore(

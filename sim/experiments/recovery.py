@@ -119,7 +119,12 @@ def shot_row(index: int, batch_seed: int, case: RecoveryCase, outcome: CaseOutco
         "physics": None if case.exposure is None else physics_row(case.exposure),
         "refused": outcome.reason,
         "holes": {
-            name: {"angle_deg": a, "position_mm": d, "false_positive": a > 1.0 or d > 1.0}
+            name: {
+                "angle_deg": a,
+                "position_mm": d,
+                "false_positive": a > 1.0 or d > 1.0,
+                "quality": outcome.quality.get(name, {}),
+            }
             for name, (a, d) in outcome.holes.items()
         },
     }

@@ -10,6 +10,7 @@ from models.catalogue import load_part
 from models.recovery_settings import ModelSettings
 from models.scenario import load_scenario
 from navigation.recovery import ModelRecoverer
+from navigation.recovery.model import axis_spread
 from sim.cases import make_cases, score_method
 
 from .setups import imaging
@@ -62,6 +63,22 @@ def test_one_shot_is_recovered_close_to_the_truth(cases, nail, blur_px):
     assert len(score.angle_deg) == 2
     assert score.angle_deg.max() < 0.5
     assert score.position_mm.max() < 0.3
+    # the fit's own 1-sd spread of each axis: the size of the errors the one-shot sweeps
+    # measure (0.1-0.2 deg, some hundredths of a mm; docs/results.md)
+    for quality in score.outcomes[0].quality.values():
+        assert 0.02 < quality["axis_sd_deg"] < 0.5, quality
+        assert 0.002 < quality["position_sd_mm"] < 0.2, quality
+
+
+def test_the_axis_spread_is_the_pose_covariance_across_the_axis():
+    """Rotations about the axis and shifts along it do not move the axis; the others add."""
+    z = np.array([0.0, 0.0, 1.0])
+    cov = np.diag([0.01, 0.04, 9.0, np.radians(0.3) ** 2, np.radians(0.4) ** 2, 1.0])
+    sd_deg, sd_mm = axis_spread(cov, z)
+    assert sd_deg == pytest.approx(0.5, rel=1e-9) and sd_mm == pytest.approx(np.sqrt(0.05))
+    assert axis_spread(cov, np.array([1.0, 0.0, 0.0]))[0] == pytest.approx(
+        np.degrees(np.sqrt(np.radians(0.4) ** 2 + 1.0))
+    )
 
 
 def _truth_frame(axis, toward_proximal):
