@@ -60,6 +60,13 @@ class HoleDetection:
         "and glare lift a real nail's inside to 0.6-0.9",
     )
     min_hole_edges: int = param(20, lo=3, hi=10000, doc="edge pixels a hole's outline needs")
+    min_spot_contrast: float = param(
+        10.0,
+        lo=0.0,
+        hi=1e6,
+        doc="a hole's bright spot over the metal around it, in units of the shot's median "
+        "gradient (the bright-spot search, where noise edges fill a nearly black nail)",
+    )
     hull_tolerance_px: float = param(
         1.5, unit="px", lo=0.0, hi=20.0, doc="edges this close to the convex hull are the outline"
     )

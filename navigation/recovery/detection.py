@@ -10,6 +10,10 @@
    the most interior edge pixels (non-overlapping) hold the holes.
 4. Each hole's edges are reduced to those on their convex hull (outliers can only lie inside a
    hole: nothing is seen through the nail) and fitted with an ellipse, algebraic then geometric.
+5. Where 3-4 find no hole of the expected size (a nearly black nail, whose noise edges outnumber
+   a hole's), the holes are taken as the band's bright spots instead
+   (:mod:`navigation.recovery.hole_spots`), their outlines through the same fit and size check;
+   if that fails too, the refusal is step 3-4's.
 
 The thresholds are :class:`models.recovery_settings.HoleDetection`.  Both the ``frontoparallel``
 method and the ``model`` method's starting poses use these detectors.
@@ -27,6 +31,7 @@ from scipy.optimize import brentq
 from models.nail import NailDesign
 from models.recovery_settings import HoleDetection
 from navigation.recovery.ellipse import Ellipse, fit_ellipse
+from navigation.recovery.hole_spots import bright_spot_outlines
 from navigation.recovery.result import RecoveryRefused
 
 __all__ = ["NailBand", "detect_holes", "find_nail_band", "hole_tilt_deg"]
@@ -324,34 +329,53 @@ def detect_holes(
         f * nail.diameter_mm / s.depth_range_mm[0],
     )
     band = find_nail_band(points, gradient, smooth, width_range, s)
-    windows = _hole_windows(points, band, len(nail.holes), band.width_px, s.min_hole_edges)
-    if len(windows) < len(nail.holes):
-        raise RecoveryRefused(
-            f"found {len(windows)} hole(s) along the nail, the design has {len(nail.holes)}"
-        )
     scale = band.width_px / nail.diameter_mm  # px per mm at the nail
-    ellipses = []
-    for pts in windows:
-        selected = _hull_points(_largest_component(pts), s.hull_tolerance_px)
-        if len(selected) < s.min_hole_edges:
-            raise RecoveryRefused(f"a hole has only {len(selected)} edge pixels on its hull")
-        try:
-            ellipse = fit_ellipse(selected)
-        except ValueError as error:
-            raise RecoveryRefused(f"hole ellipse fit failed: {error}") from error
-        expected = np.mean([h.diameter_mm for h in nail.holes]) * scale
-        if abs(2 * ellipse.major_px - expected) > s.diameter_tolerance * expected:
+    expected = float(np.mean([h.diameter_mm for h in nail.holes]) * scale)
+    try:
+        windows = _hole_windows(points, band, len(nail.holes), band.width_px, s.min_hole_edges)
+        if len(windows) < len(nail.holes):
             raise RecoveryRefused(
-                f"a hole candidate is {2 * ellipse.major_px:.1f} px across where a hole at the "
-                f"nail's depth is {expected:.1f} px: not a hole"
+                f"found {len(windows)} hole(s) along the nail, the design has {len(nail.holes)}"
             )
-        ellipses.append(ellipse)
+        outlines = [_hull_points(_largest_component(p), s.hull_tolerance_px) for p in windows]
+        ellipses = _outline_ellipses(outlines, expected, s)
+    except RecoveryRefused as by_edges:
+        # a nearly black nail: noise edges outnumber the holes'; the bright spots remain
+        spots = bright_spot_outlines(smooth, band, len(nail.holes), expected, s.min_spot_contrast)
+        if len(spots) < len(nail.holes):
+            raise
+        try:
+            ellipses = _outline_ellipses(spots, expected, s)
+        except RecoveryRefused:
+            raise by_edges from None
     # order along the nail: the tip is the band end nearer to the holes
     t = np.array([np.array(e.centre_px) @ band.direction for e in ellipses])
     lo, hi = band.extent_px
     tip_at_low = np.min(t - lo) < np.min(hi - t)
     order = np.argsort(t if tip_at_low else -t)
     return band, [ellipses[i] for i in order]
+
+
+def _outline_ellipses(
+    outlines: list[np.ndarray], expected_px: float, s: HoleDetection
+) -> list[Ellipse]:
+    """An ellipse fitted to each hole's outline points, checked against a hole's expected
+    diameter ``expected_px`` at the nail's depth."""
+    ellipses = []
+    for selected in outlines:
+        if len(selected) < s.min_hole_edges:
+            raise RecoveryRefused(f"a hole has only {len(selected)} edge pixels on its hull")
+        try:
+            ellipse = fit_ellipse(selected)
+        except ValueError as error:
+            raise RecoveryRefused(f"hole ellipse fit failed: {error}") from error
+        if abs(2 * ellipse.major_px - expected_px) > s.diameter_tolerance * expected_px:
+            raise RecoveryRefused(
+                f"a hole candidate is {2 * ellipse.major_px:.1f} px across where a hole at the "
+                f"nail's depth is {expected_px:.1f} px: not a hole"
+            )
+        ellipses.append(ellipse)
+    return ellipses
 
 
 def hole_tilt_deg(
