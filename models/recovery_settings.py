@@ -98,6 +98,15 @@ class FrontoparallelSettings:
     min_axis_ratio: float = param(
         0.9, lo=0.0, hi=1.0, doc="holes more elliptic than this are not fronto-parallel: refused"
     )
+    max_tilt_deg: float = param(
+        0.5,
+        unit="deg",
+        lo=0.0,
+        hi=90.0,
+        doc="a hole whose outline says it is tilted more from its ray: refused (the method takes "
+        "each axis on its ray, so its error is the tilt: half of guidance's 1 deg, the rest for "
+        "the outline law's spread and the ratio's noise)",
+    )
     angular_sign: float = param(
         1.0,
         lo=-1.0,

@@ -12,9 +12,11 @@ at true lateral).
 
 Refusals: the shot's checks, no nail band, fewer holes than the design, a poor ellipse fit (RMS
 residual over ``max_residual_px``), and holes too elliptic for the fronto-parallel assumption
-(axis ratio under ``min_axis_ratio``): then the positioning aid
-(:mod:`navigation.recovery.positioning_aid`, its figures in the refusal's quality) says how to
-turn the C-arm instead.
+(axis ratio under ``min_axis_ratio``, the paper's test) or a hole whose outline says it is
+tilted from its ray by more than ``max_tilt_deg`` (the axis is taken on the ray, so the tilt is
+the answer's error; the paper's ratio of 0.9 lets 5 deg through, and guidance needs 1 deg): then
+the positioning aid (:mod:`navigation.recovery.positioning_aid`, its figures in the refusal's
+quality) says how to turn the C-arm instead.
 """
 
 from __future__ import annotations
@@ -100,6 +102,17 @@ class FrontoparallelRecoverer:
             self._hole(K, hole.name, hole.diameter_mm, ellipse)
             for hole, ellipse in zip(nail.holes, ellipses, strict=True)
         )
+        tilted = max(holes, key=lambda h: h.quality["tilt_deg"])
+        quality["max_tilt_deg"] = tilted.quality["tilt_deg"]
+        if tilted.quality["tilt_deg"] > s.max_tilt_deg:
+            return Recovery.refused(
+                self.method,
+                f"hole {tilted.name}'s outline says it is tilted {tilted.quality['tilt_deg']:.1f} "
+                f"deg from its ray > {s.max_tilt_deg} (the method takes the axis on the ray): "
+                f"turn the C-arm by the positioning aid (angular {aid.angular_deg:+.1f} deg, "
+                f"orbital {aid.orbital_deg:+.1f} deg, sign to be confirmed by a second shot)",
+                **quality,
+            )
         return Recovery(self.method, "ok", holes, None, quality)
 
     def _hole(self, K: np.ndarray, name: str, diameter_mm: float, ellipse: Ellipse):

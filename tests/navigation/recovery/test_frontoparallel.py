@@ -23,11 +23,12 @@ from sim.xray.shot import take_shot
 K = load_part("carms", "generic_9in").intrinsics()
 NONE = Distortion()
 MIN_AXIS_RATIO = FrontoparallelSettings().min_axis_ratio
+PAPER = FrontoparallelSettings(max_tilt_deg=90.0)  # the paper's method: the ratio test alone
 
 
-def recover_frontoparallel(image, K, distortion, nail, size_px=(1024, 1024)):
+def recover_frontoparallel(image, K, distortion, nail, size_px=(1024, 1024), settings=PAPER):
     setup = ImagingSetup.uncalibrated_pose(K, size_px, None, distortion)
-    return FrontoparallelRecoverer(nail).recover(image, setup)
+    return FrontoparallelRecoverer(nail, settings).recover(image, setup)
 
 
 @pytest.fixture(scope="module")
@@ -63,6 +64,7 @@ def test_geometric_ellipse_fit_recovers_a_noisy_ellipse():
 
 
 def test_nearly_frontoparallel_shots(base, nail):
+    """The paper's method (its ratio test alone) on shots within 1.5 deg of lateral."""
     cases = make_cases(8, seed=11, carm_range_deg=1.5, base=base)
     rows, centre_errors = [], []
     for i, case in enumerate(cases):
@@ -98,6 +100,23 @@ def test_nearly_frontoparallel_shots(base, nail):
     )
     assert np.mean(angles) < 3.0
     assert np.mean(dists) < 0.5
+
+
+def test_a_hole_tilted_from_its_ray_is_refused_with_the_tilt_that_would_be_the_error(nail):
+    """At true lateral a straight nail's holes are off the central ray, so their own rays are
+    tilted from their axes (1.3 deg here, 2.8 deg between the holes' rays): the paper's method
+    takes the axis on the ray and answers that far off; by default the outline's tilt refuses
+    it, and the refusal's figure is the answer's error."""
+    straight = load_scenario("models/scenes/straight_nail.toml")
+    straight = replace(straight, xray=replace(straight.xray, distortion=False))
+    image, truth = _Shooter(straight)(0.0, 0.0)
+    paper = recover_frontoparallel(image, K, NONE, nail)
+    assert paper.ok
+    errors = {h.name: axis_errors(h.axis_xray, truth[h.name])[0] for h in paper.holes}
+    assert max(errors.values()) > 1.0  # a false positive by issue 5's rule
+    refused = recover_frontoparallel(image, K, NONE, nail, settings=FrontoparallelSettings())
+    assert not refused.ok and "from its ray > 0.5" in refused.reason
+    assert refused.quality["max_tilt_deg"] == pytest.approx(max(errors.values()), abs=0.4)
 
 
 def test_blank_and_wrong_shots_refused(nail):
