@@ -14,6 +14,9 @@
    a hole's), the holes are taken as the band's bright spots instead
    (:mod:`navigation.recovery.hole_spots`), their outlines through the same fit and size check;
    if that fails too, the refusal is step 3-4's.
+6. The holes are ordered from the tip: the tip's side is the one whose band, past the holes, is
+   brighter (no metal), not the band end nearer to them (the band's contours can run on past
+   the tip along bone edges, which once swapped the two holes' names).
 
 The thresholds are :class:`models.recovery_settings.HoleDetection`.  Both the ``frontoparallel``
 method and the ``model`` method's starting poses use these detectors.
@@ -31,10 +34,14 @@ from scipy.optimize import brentq
 from models.nail import NailDesign
 from models.recovery_settings import HoleDetection
 from navigation.recovery.ellipse import Ellipse, fit_ellipse
-from navigation.recovery.hole_spots import bright_spot_outlines
+from navigation.recovery.hole_spots import bright_spot_outlines, medial_profile
 from navigation.recovery.result import RecoveryRefused
 
 __all__ = ["NailBand", "detect_holes", "find_nail_band", "hole_tilt_deg"]
+
+# past the most distal hole, beyond its distance from the tip, the band is sampled this far (mm)
+# to tell the tip's side: no nail there, and nail past the most proximal hole by as much
+TIP_CLEAR_MM = (5.0, 20.0)
 
 
 @dataclass(frozen=True)
@@ -348,12 +355,30 @@ def detect_holes(
             ellipses = _outline_ellipses(spots, expected, s)
         except RecoveryRefused:
             raise by_edges from None
-    # order along the nail: the tip is the band end nearer to the holes
     t = np.array([np.array(e.centre_px) @ band.direction for e in ellipses])
-    lo, hi = band.extent_px
-    tip_at_low = np.min(t - lo) < np.min(hi - t)
-    order = np.argsort(t if tip_at_low else -t)
+    order = np.argsort(t if _tip_at_low(smooth, band, t, nail, scale) else -t)
     return band, [ellipses[i] for i in order]
+
+
+def _tip_at_low(
+    smooth: np.ndarray, band: NailBand, t_holes: np.ndarray, nail: NailDesign, scale: float
+) -> bool:
+    """Whether the nail's tip lies toward lower along-axis coordinates than the holes.
+
+    Past the most distal hole by ``TIP_CLEAR_MM`` more than its distance from the tip there is
+    no nail, and past the most proximal hole by as much there is (or the image ends): the side
+    whose band is brighter there is the tip's.  Where neither side can be seen, the tip is the
+    band end nearer to the holes (the band's extent can run on past the tip along bone edges,
+    so this is the second choice)."""
+    first = min(h.distance_from_tip_mm for h in nail.holes) + TIP_CLEAR_MM[0]
+    last = min(h.distance_from_tip_mm for h in nail.holes) + TIP_CLEAR_MM[1]
+    steps = np.linspace(first * scale, last * scale, 16)
+    low = medial_profile(smooth, band, t_holes.min() - steps)
+    high = medial_profile(smooth, band, t_holes.max() + steps)
+    if np.any(np.isfinite(low)) and np.any(np.isfinite(high)):
+        return bool(np.nanmean(low) > np.nanmean(high))
+    lo, hi = band.extent_px
+    return bool(np.min(t_holes - lo) < np.min(hi - t_holes))
 
 
 def _outline_ellipses(

@@ -26,7 +26,7 @@ import numpy as np
 if TYPE_CHECKING:
     from navigation.recovery.detection import NailBand
 
-__all__ = ["bright_spot_outlines"]
+__all__ = ["bright_spot_outlines", "medial_profile"]
 
 METAL_PERCENTILE = 20.0  # the square's level taken as the metal around the spot
 CENTRAL_FRACTION = 0.5  # the band's central share averaged across for the profile
@@ -85,12 +85,23 @@ def _medial_point(band: NailBand, t: float) -> np.ndarray:
 
 def _medial_profile(smooth: np.ndarray, band: NailBand) -> tuple[np.ndarray, np.ndarray]:
     """Along-axis coordinates (px, one per pixel, the tip's contour kept clear) and the mean of
-    ``smooth`` over the band's central part at each."""
+    ``smooth`` over the band's central part at each (where it lies in the image)."""
     lo, hi = band.extent_px
     margin = 0.3 * band.width_px
     t = np.arange(np.ceil(lo + margin), np.floor(hi - margin))
+    profile = medial_profile(smooth, band, t)
+    keep = np.isfinite(profile)
+    return t[keep], profile[keep]
+
+
+def medial_profile(smooth: np.ndarray, band: NailBand, t: np.ndarray) -> np.ndarray:
+    """The mean of ``smooth`` over the band's central part at along-axis coordinates ``t``
+    (px; beyond the band's extent its medial line goes on straight from the end), NaN where
+    it leaves the image."""
+    lo, hi = band.extent_px
     half = CENTRAL_FRACTION * band.width_px / 2
-    across = band.medial_offset(t)[:, None] + np.linspace(-half, half, 7)[None, :]
+    offset = band.medial_offset(np.clip(t, lo, hi))
+    across = offset[:, None] + np.linspace(-half, half, 7)[None, :]
     xy = (
         band.point_px
         + t[:, None, None] * band.direction[None, None, :]
@@ -104,9 +115,10 @@ def _medial_profile(smooth: np.ndarray, band: NailBand) -> tuple[np.ndarray, np.
         borderMode=cv2.BORDER_CONSTANT,
         borderValue=np.nan,
     )
-    profile = np.nanmean(np.where(np.isfinite(samples), samples, np.nan), axis=1)
-    keep = np.isfinite(profile)
-    return t[keep], profile[keep].astype(np.float64)
+    finite = np.isfinite(samples)
+    counts = finite.sum(axis=1)
+    sums = np.where(finite, samples, 0.0).sum(axis=1, dtype=np.float64)
+    return np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
 
 
 def _spot_outline(

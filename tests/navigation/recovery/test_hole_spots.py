@@ -40,13 +40,15 @@ def _digitised(mean: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.rint(GAIN * rng.poisson(mean / GAIN)).astype(np.float64)
 
 
-def _shot(metal_grey: float, seed: int = 0) -> np.ndarray:
+def _shot(metal_grey: float, seed: int = 0, past_tip_grey: float = 2000.0) -> np.ndarray:
     """A digitised shot: open bone at 2000 grey levels, the nail band from the left edge to its
-    tip at ``metal_grey`` and two round holes in it."""
+    tip at ``metal_grey`` and two round holes in it; past the tip the band's rows at
+    ``past_tip_grey`` (a canal of denser bone whose edges carry the band's contours on)."""
     rng = np.random.default_rng(seed)
     mean = np.full((1024, 1024), 2000.0)
     yy, xx = np.mgrid[0:1024, 0:1024]
     band = (yy >= ROWS[0]) & (yy < ROWS[1]) & (xx < TIP_X)
+    mean[(yy >= ROWS[0]) & (yy < ROWS[1])] = past_tip_grey
     mean[band] = metal_grey
     for x in HOLES_X:
         mean[(xx - x) ** 2 + (yy - CENTRE_Y) ** 2 <= HOLE_RADIUS_PX**2] = 2000.0
@@ -117,3 +119,16 @@ def test_a_band_without_holes_has_no_spots_and_keeps_the_edge_detector_s_reason(
     assert bright_spot_outlines(smooth, band, 2, 2 * HOLE_RADIUS_PX, 10.0) == []
     with pytest.raises(RecoveryRefused, match="hole"):
         detect_holes(values, K, nail)
+
+
+def test_the_tip_is_the_side_without_metal_even_where_the_band_runs_on_past_it(nail):
+    """The holes come most distal first: past the tip the band's contours run on along bone
+    (its extent reaches the image's edge, as far from the holes as the proximal end), and the
+    tip's side is told by the band's brightness past the holes."""
+    values = _shot(metal_grey=300.0, past_tip_grey=1200.0)
+    band, ellipses = detect_holes(values, K, nail)
+    assert band.extent_px[1] - band.extent_px[0] > 950  # the whole width of the shot
+    assert [round(e.centre_px[0]) for e in ellipses] == [620, 405]
+    flipped = np.ascontiguousarray(values[:, ::-1])  # the tip on the other side
+    _, ellipses = detect_holes(flipped, K, nail)
+    assert [round(e.centre_px[0]) for e in ellipses] == [1023 - 620, 1023 - 405]
