@@ -27,6 +27,44 @@ class ShotChecks:
 
 
 @dataclass(frozen=True, kw_only=True)
+class SpotSearch:
+    """The holes sought as the band's bright spots (``navigation.recovery.hole_spots``), where
+    the edge windows hold noise (a nearly black nail).  Design choices, none fitted to a shot."""
+
+    min_contrast: float = param(
+        10.0,
+        lo=0.0,
+        hi=1e6,
+        doc="a hole's bright spot over the metal around it, in units of the shot's median "
+        "gradient (ten times the noise's own gradient)",
+    )
+    metal_percentile: float = param(
+        20.0,
+        unit="%",
+        lo=0.0,
+        hi=100.0,
+        doc="this percentile of a spot's square, or of the band's profile, is the metal's level "
+        "(a hole fills about a sixth of its square; the profile is mostly metal)",
+    )
+    central_fraction: float = param(
+        0.5,
+        lo=0.05,
+        hi=1.0,
+        doc="the band's central share averaged across for its profile (clear of its contours)",
+    )
+    side_tolerance: float = param(
+        0.3,
+        lo=0.0,
+        hi=1.0,
+        doc="a spot's sides, a hole's diameter before and after it, may rise this share of its "
+        "own rise over the metal (more: no metal on both sides, e.g. past the tip)",
+    )
+    picks_per_hole: int = param(
+        3, lo=1, hi=20, doc="profile peaks tried per hole before the search gives up"
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
 class HoleDetection:
     """Seed 001's nail band and hole detectors (the ``frontoparallel`` method, and the ``model``
     method's starting poses)."""
@@ -60,12 +98,8 @@ class HoleDetection:
         "and glare lift a real nail's inside to 0.6-0.9",
     )
     min_hole_edges: int = param(20, lo=3, hi=10000, doc="edge pixels a hole's outline needs")
-    min_spot_contrast: float = param(
-        10.0,
-        lo=0.0,
-        hi=1e6,
-        doc="a hole's bright spot over the metal around it, in units of the shot's median "
-        "gradient (the bright-spot search, where noise edges fill a nearly black nail)",
+    spots: SpotSearch = param(
+        SpotSearch(), doc="the bright-spot search, where noise edges fill a nearly black nail"
     )
     hull_tolerance_px: float = param(
         1.5, unit="px", lo=0.0, hi=20.0, doc="edges this close to the convex hull are the outline"
@@ -80,11 +114,20 @@ class HoleDetection:
         doc="effective hole length over the nail's diameter in the outline's tilt law "
         "(measured on rendered shots: minor/major = cos a - k sin a, k = 0.7-1.4)",
     )
+    tip_clear_mm: tuple[float, float] = param(
+        (5.0, 20.0),
+        unit="mm",
+        lo=0.0,
+        hi=200.0,
+        doc="past the most distal hole, beyond its distance from the tip, the band is sampled "
+        "over this range to tell the tip's side (no metal there; metal past the proximal hole)",
+    )
 
     def __post_init__(self) -> None:
-        near, far = self.depth_range_mm
-        if not near < far:
-            raise ValueError(f"depth_range_mm {self.depth_range_mm}: the near end must be first")
+        for name in ("depth_range_mm", "tip_clear_mm"):
+            near, far = getattr(self, name)
+            if not near < far:
+                raise ValueError(f"{name} {(near, far)}: the near end must be first")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -39,10 +39,6 @@ from navigation.recovery.result import RecoveryRefused
 
 __all__ = ["NailBand", "detect_holes", "find_nail_band", "hole_tilt_deg"]
 
-# past the most distal hole, beyond its distance from the tip, the band is sampled this far (mm)
-# to tell the tip's side: no nail there, and nail past the most proximal hole by as much
-TIP_CLEAR_MM = (5.0, 20.0)
-
 
 @dataclass(frozen=True)
 class NailBand:
@@ -338,43 +334,63 @@ def detect_holes(
     band = find_nail_band(points, gradient, smooth, width_range, s)
     scale = band.width_px / nail.diameter_mm  # px per mm at the nail
     expected = float(np.mean([h.diameter_mm for h in nail.holes]) * scale)
-    try:
-        windows = _hole_windows(points, band, len(nail.holes), band.width_px, s.min_hole_edges)
-        if len(windows) < len(nail.holes):
-            raise RecoveryRefused(
-                f"found {len(windows)} hole(s) along the nail, the design has {len(nail.holes)}"
-            )
-        outlines = [_hull_points(_largest_component(p), s.hull_tolerance_px) for p in windows]
-        ellipses = _outline_ellipses(outlines, expected, s)
-    except RecoveryRefused as by_edges:
-        # a nearly black nail: noise edges outnumber the holes'; the bright spots remain
-        spots = bright_spot_outlines(smooth, band, len(nail.holes), expected, s.min_spot_contrast)
-        if len(spots) < len(nail.holes):
-            raise
-        try:
-            ellipses = _outline_ellipses(spots, expected, s)
-        except RecoveryRefused:
-            raise by_edges from None
+    ellipses = _hole_ellipses(points, smooth, band, len(nail.holes), expected, s)
     t = np.array([np.array(e.centre_px) @ band.direction for e in ellipses])
-    order = np.argsort(t if _tip_at_low(smooth, band, t, nail, scale) else -t)
+    order = np.argsort(t if _tip_at_low(smooth, band, t, nail, scale, s) else -t)
     return band, [ellipses[i] for i in order]
 
 
-def _tip_at_low(
-    smooth: np.ndarray, band: NailBand, t_holes: np.ndarray, nail: NailDesign, scale: float
-) -> bool:
-    """Whether the nail's tip lies toward lower along-axis coordinates than the holes.
+def _hole_ellipses(
+    points: np.ndarray,
+    smooth: np.ndarray,
+    band: NailBand,
+    count: int,
+    expected_px: float,
+    s: HoleDetection,
+) -> list[Ellipse]:
+    """The ``count`` holes' ellipses from the edge windows (steps 3-4 of the module doc), or,
+    where they hold no hole of the expected size, from the band's bright spots (step 5)."""
+    try:
+        windows = _hole_windows(points, band, count, band.width_px, s.min_hole_edges)
+        if len(windows) < count:
+            raise RecoveryRefused(
+                f"found {len(windows)} hole(s) along the nail, the design has {count}"
+            )
+        outlines = [_hull_points(_largest_component(p), s.hull_tolerance_px) for p in windows]
+        return _outline_ellipses(outlines, expected_px, s)
+    except RecoveryRefused as by_edges:
+        # a nearly black nail: noise edges outnumber the holes'; the bright spots remain
+        spots = bright_spot_outlines(smooth, band, count, expected_px, s.spots)
+        if len(spots) < count:
+            raise
+        try:
+            return _outline_ellipses(spots, expected_px, s)
+        except RecoveryRefused:
+            raise by_edges from None
 
-    Past the most distal hole by ``TIP_CLEAR_MM`` more than its distance from the tip there is
-    no nail, and past the most proximal hole by as much there is (or the image ends): the side
-    whose band is brighter there is the tip's.  Where neither side can be seen, the tip is the
-    band end nearer to the holes (the band's extent can run on past the tip along bone edges,
-    so this is the second choice)."""
-    first = min(h.distance_from_tip_mm for h in nail.holes) + TIP_CLEAR_MM[0]
-    last = min(h.distance_from_tip_mm for h in nail.holes) + TIP_CLEAR_MM[1]
-    steps = np.linspace(first * scale, last * scale, 16)
-    low = medial_profile(smooth, band, t_holes.min() - steps)
-    high = medial_profile(smooth, band, t_holes.max() + steps)
+
+def _tip_at_low(
+    smooth: np.ndarray,
+    band: NailBand,
+    t_holes: np.ndarray,
+    nail: NailDesign,
+    scale: float,
+    s: HoleDetection,
+) -> bool:
+    """Whether the nail's tip lies toward lower along-axis coordinates ``t_holes`` (px) than the
+    holes; ``scale`` is px per mm at the nail.
+
+    Past the most distal hole by ``s.tip_clear_mm`` more than its distance from the tip there
+    is no nail, and past the most proximal hole by as much there is (or the image ends): the
+    side whose band is brighter there is the tip's.  Where a side leaves the image, the tip is
+    the band end nearer to the holes (the band's extent can run on past the tip along bone
+    edges, so this is the second choice)."""
+    to_tip = min(h.distance_from_tip_mm for h in nail.holes)
+    near, far = (to_tip + clear for clear in s.tip_clear_mm)
+    steps = np.linspace(near * scale, far * scale, 16)
+    fraction = s.spots.central_fraction
+    low = medial_profile(smooth, band, t_holes.min() - steps, fraction)
+    high = medial_profile(smooth, band, t_holes.max() + steps, fraction)
     if np.any(np.isfinite(low)) and np.any(np.isfinite(high)):
         return bool(np.nanmean(low) > np.nanmean(high))
     lo, hi = band.extent_px

@@ -10,7 +10,13 @@ it.
 from sim.cases.adversarial import ADVERSARIAL_KINDS, AdversarialCase, adversarial_cases
 from sim.cases.draws import KRETTEK, case_scenario, draw_deformation, no_distortion
 from sim.cases.recovery import RecoveryCase, make_cases
-from sim.cases.scoring import CaseOutcome, MethodScore, axis_errors, score_method
+from sim.cases.scoring import (
+    CaseOutcome,
+    MethodScore,
+    axis_errors,
+    is_false_positive,
+    score_method,
+)
 from sim.cases.truth import true_axes_xray
 from sim.cases.two_shot import TwoShotCase, make_two_shot_cases
 
@@ -26,6 +32,7 @@ __all__ = [
     "axis_errors",
     "case_scenario",
     "draw_deformation",
+    "is_false_positive",
     "make_cases",
     "make_two_shot_cases",
     "no_distortion",

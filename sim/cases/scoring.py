@@ -8,6 +8,14 @@ import numpy as np
 
 from navigation.geometry import Axis, angle_between, point_to_axis_distance
 
+FALSE_POSITIVE_DEG = 1.0  # a guided axis off by more (issue 5's rule) should have been refused
+FALSE_POSITIVE_MM = 1.0
+
+
+def is_false_positive(angle_deg: float, position_mm: float) -> bool:
+    """Whether an answered axis off by ``angle_deg`` and ``position_mm`` is a false positive."""
+    return angle_deg > FALSE_POSITIVE_DEG or position_mm > FALSE_POSITIVE_MM
+
 
 def axis_errors(estimate: Axis, truth: Axis) -> tuple[float, float]:
     """(angle in deg, distance in mm of the estimate from the true hole centre) of one axis."""
@@ -36,7 +44,9 @@ class MethodScore:
     reasons: tuple[str, ...]
     outcomes: tuple[CaseOutcome, ...] = ()  # one per case, in the cases' order
 
-    def false_positives(self, max_angle_deg: float = 1.0, max_position_mm: float = 1.0) -> int:
+    def false_positives(
+        self, max_angle_deg: float = FALSE_POSITIVE_DEG, max_position_mm: float = FALSE_POSITIVE_MM
+    ) -> int:
         """Estimates worse than the limits: each should have been a refusal."""
         bad = (self.angle_deg > max_angle_deg) | (self.position_mm > max_position_mm)
         return int(np.count_nonzero(bad))

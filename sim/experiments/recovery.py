@@ -21,6 +21,7 @@ from sim.cases import (
     TwoShotCase,
     adversarial_cases,
     axis_errors,
+    is_false_positive,
     make_cases,
     make_two_shot_cases,
     no_distortion,
@@ -106,7 +107,7 @@ def shot_row(index: int, batch_seed: int, case: RecoveryCase, outcome: CaseOutco
     deformation, the shot's physics) and what the method answered, scored against the truth
     (a false positive: a guided hole past 1 deg or 1 mm)."""
     deformation = case.deformation
-    row = {
+    return {
         "shot": index,
         "batch_seed": batch_seed,
         "angular_deg": case.angular_deg,
@@ -122,13 +123,12 @@ def shot_row(index: int, batch_seed: int, case: RecoveryCase, outcome: CaseOutco
             name: {
                 "angle_deg": a,
                 "position_mm": d,
-                "false_positive": a > 1.0 or d > 1.0,
+                "false_positive": is_false_positive(a, d),
                 "quality": outcome.quality.get(name, {}),
             }
             for name, (a, d) in outcome.holes.items()
         },
     }
-    return row
 
 
 def physics_row(exposure: XrayExposure) -> dict:
@@ -165,7 +165,7 @@ def run_adversarial(method: str = "model", seed: int = 0, per_kind: int = 6) -> 
             row["false_positives"] += 1
             continue
         errors = [axis_errors(h.axis_xray, case.truth_xray[h.name]) for h in result.holes]
-        row["false_positives"] += int(any(a > 1.0 or d > 1.0 for a, d in errors))
+        row["false_positives"] += int(any(is_false_positive(a, d) for a, d in errors))
     total = {key: sum(r[key] for r in rows.values()) for key in ("shots", "refused")}
     total["false_positives"] = sum(r["false_positives"] for r in rows.values())
     return {"method": method, "seed": seed, "kinds": rows, **total}

@@ -19,10 +19,13 @@ the recovery), never the twin's truth, so a bench run streams the same.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from hardware.igtl import IgtlServer, plus_name
 from hardware.interface import Devices, TrackerFrame, XrayShot
+from hardware.tee import Tee
 from navigation.geometry import Axis
 from navigation.guidance.controller import Cycle, GuidanceController
 from sim.scene.shapes import frame_from_axes
@@ -42,10 +45,8 @@ class IgtlFeed:
 
     def watch(self, devices: Devices) -> Devices:
         """``devices`` with the tracker and the C-arm seen by the feed."""
-        from dataclasses import replace
-
         return replace(
-            devices, tracker=_Tee(devices.tracker, self), imager=_Tee(devices.imager, self)
+            devices, tracker=Tee(devices.tracker, self.saw), imager=Tee(devices.imager, self.saw)
         )
 
     def saw(self, record: TrackerFrame | XrayShot) -> None:
@@ -114,23 +115,3 @@ def _pose(axis: Axis) -> np.ndarray:
     z = axis.direction
     hint = np.eye(3)[int(np.argmin(np.abs(z)))]
     return frame_from_axes(hint - z * (hint @ z), z, axis.point_mm)
-
-
-class _Tee:
-    """A device whose records the feed sees as they pass (``poll`` or ``acquire``)."""
-
-    def __init__(self, device, feed: IgtlFeed) -> None:
-        self._device, self._feed = device, feed
-
-    def poll(self) -> TrackerFrame:
-        frame = self._device.poll()
-        self._feed.saw(frame)
-        return frame
-
-    def acquire(self) -> XrayShot:
-        shot = self._device.acquire()
-        self._feed.saw(shot)
-        return shot
-
-    def __getattr__(self, name: str):
-        return getattr(self._device, name)

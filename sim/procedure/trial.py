@@ -17,6 +17,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from hardware.interface import XrayShot
+from hardware.tee import Tee
 from models.scenario import Scenario
 from navigation.calibration.hand_eye import HandEyeError
 from navigation.calibration.procedure import CalibrationError
@@ -99,18 +100,6 @@ class _ShotLog:
         return recovery
 
 
-class _LoggedImager:
-    """The run's C-arm, each shot logged as it is taken."""
-
-    def __init__(self, imager, log: _ShotLog) -> None:
-        self.imager, self.log = imager, log
-
-    def acquire(self) -> XrayShot:
-        shot = self.imager.acquire()
-        self.log.took(shot)
-        return shot
-
-
 class _Timed:
     """The run's recoverer, each recovery timed and logged with its shots."""
 
@@ -178,7 +167,7 @@ def run_trial(
         shots=shots,
     )
     settings = settings or GuidanceSettings.for_rate(1.0 / twin.period_s)
-    devices = replace(twin.devices, imager=_LoggedImager(twin.devices.imager, log))
+    devices = replace(twin.devices, imager=Tee(twin.devices.imager, log.took))
     controller = GuidanceController(
         feed.watch(devices) if feed is not None else devices,
         twin.scene.parts.robot,

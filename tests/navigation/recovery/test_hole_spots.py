@@ -116,7 +116,7 @@ def test_a_band_without_holes_has_no_spots_and_keeps_the_edge_detector_s_reason(
     rng = np.random.default_rng(1)
     values[ROWS[0] : ROWS[1], :TIP_X] = _digitised(np.full((77, TIP_X), 1.5), rng)
     _, smooth, band = _band(values, nail)
-    assert bright_spot_outlines(smooth, band, 2, 2 * HOLE_RADIUS_PX, 10.0) == []
+    assert bright_spot_outlines(smooth, band, 2, 2 * HOLE_RADIUS_PX) == []
     with pytest.raises(RecoveryRefused, match="hole"):
         detect_holes(values, K, nail)
 
