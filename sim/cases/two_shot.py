@@ -37,16 +37,18 @@ def make_two_shot_cases(
     carm_range_deg: float = 10.0,
     second_angular_deg: float = 15.0,
     base: Scenario | None = None,
+    physics: bool = False,
 ) -> list[TwoShotCase]:
     """``n`` seeded pairs: the first shot as :func:`~sim.cases.recovery.make_cases`, the second
     with the C-arm's angular rotation ``second_angular_deg`` away from the first, across true
     lateral (so both stay within +-15 deg of it, where the hole detector works); the relative
-    pose is exact (the tracker's error is not added)."""
+    pose is exact (the tracker's error is not added).  ``physics``: each pair's realistic
+    exposure drawn (:mod:`sim.cases.physics`), the same for both shots (one C-arm)."""
     base = no_distortion(base)
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
-        scenario = case_scenario(base, rng, carm_range_deg)
+        scenario = case_scenario(base, rng, carm_range_deg, physics)
         shots = []
         side = -1.0 if scenario.carm.angular_deg >= 0 else 1.0
         for extra in (0.0, side * second_angular_deg):
@@ -63,6 +65,7 @@ def make_two_shot_cases(
             scenario.nail.deformation,
             scenario.carm.angular_deg,
             scenario.carm.orbital_deg,
+            scenario.xray,
         )
         out.append(TwoShotCase(first, image2, invert(w_x2) @ w_x1))
     return out

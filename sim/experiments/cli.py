@@ -94,7 +94,7 @@ def run_recovery_command(args: argparse.Namespace) -> int:
     if args.two_shot:
         if args.method != "model":
             return _bad(f"--two-shot: only the model method fits two shots, not {args.method}")
-        summary = run_two_shot_sweep(args.shots, args.seed, base=base)
+        summary = run_two_shot_sweep(args.shots, args.seed, base=base, physics=args.physics_sweep)
         per_pair = summary.pop("seconds_per_pair")
         summary |= {"shots_per_case": summary.pop("shots"), "seconds_per_pair": per_pair}
         summary |= {"method": "model", "seed": args.seed, "seconds_per_shot": per_pair / 2}

@@ -177,11 +177,13 @@ def run_two_shot_sweep(
     second_angular_deg: float = 15.0,
     batch: int = 20,
     base: Scenario | None = None,
+    physics: bool = False,
 ) -> dict:
     """:func:`~sim.cases.make_two_shot_cases` through the two-shot ``model`` method
     (its :class:`~navigation.recovery.PairRecoverer`), scored per hole against the truth in
     the first shot's frame (the :meth:`MethodScore.summary` figures; ``shots`` is 2, the shots
-    of a case)."""
+    of a case); ``physics``: each pair's physics drawn, the recovery given the base scenario's
+    calibration."""
     base = no_distortion(base)
     pair_recoverer, imaging = _case_recoverer("model", base, shots=2)
 
@@ -190,15 +192,23 @@ def run_two_shot_sweep(
             pair.first.image, imaging, pair.image2, imaging, pair.xray2_from_xray1
         )
 
-    scores, reasons, seconds = [], [], 0.0
+    scores, reasons, rows, seconds = [], [], [], 0.0
     for k, start in enumerate(range(0, n, batch)):
-        pairs = make_two_shot_cases(min(batch, n - start), seed + k, 10.0, second_angular_deg, base)
+        pairs = make_two_shot_cases(
+            min(batch, n - start), seed + k, 10.0, second_angular_deg, base, physics
+        )
         t0 = time.perf_counter()
         score = score_method(recover, pairs)
         seconds += time.perf_counter() - t0
         scores.append(score)
         reasons.extend(score.reasons)
+        rows.extend(
+            shot_row(start + i, seed + k, pair.first, outcome)
+            for i, (pair, outcome) in enumerate(zip(pairs, score.outcomes, strict=True))
+        )
     total = _totals(scores, n)
     summary = total.summary() | {"shots": 2, "second_angular_deg": second_angular_deg}
+    summary["physics"] = "drawn per shot" if physics else base.xray.physics
     summary |= {"seconds_per_pair": seconds / n, "refusal_reasons": sorted(set(reasons))}
+    summary["rows"] = rows  # per pair, its first shot's draw
     return summary

@@ -8,7 +8,8 @@ import pytest
 
 from models.scenario import load_scenario, parts
 from sim.cases import physics
-from sim.cases.draws import case_scenario
+from sim.cases.draws import case_scenario, no_distortion
+from sim.cases.two_shot import make_two_shot_cases
 from sim.xray.intensifier import core_sigma_px
 
 
@@ -47,3 +48,15 @@ def test_drawing_the_physics_leaves_the_case_geometry_as_it_was():
     drawn = case_scenario(base, np.random.default_rng(9), 10.0, physics=True)
     assert plain.nail == drawn.nail and plain.carm == drawn.carm
     assert plain.xray.physics == "ideal" and drawn.xray.physics == "realistic"
+
+
+def test_a_pair_s_two_shots_share_its_drawn_physics_and_keep_its_geometry():
+    base = load_scenario()
+    [pair] = make_two_shot_cases(1, seed=4, base=base, physics=True)
+    plain = case_scenario(no_distortion(base), np.random.default_rng(4), 10.0)
+    assert pair.first.exposure.physics == "realistic"
+    assert pair.first.deformation == plain.nail.deformation
+    assert pair.first.angular_deg == plain.carm.angular_deg
+    # both shots through the realistic chain, whose video is 8 bits (the ideal detector's
+    # counts are in the tens of thousands)
+    assert 0 < pair.first.image.max() <= 255 and 0 < pair.image2.max() <= 255

@@ -52,6 +52,9 @@ def test_recovery_of_two_shot_pairs(tmp_path):
     report = json.loads(out.read_text())
     assert report["two_shot"] and report["shots"] == 1 and report["shots_per_case"] == 2
     assert report["refused"] in (0, 1) and report["false_positives"] == 0
+    [row] = report["rows"]  # per pair: its first shot's draw and the answer
+    assert row["physics"]["physics"] == "ideal" == report["physics"]
+    assert len(row["holes"]) == 2 * (1 - report["refused"])
     _finite(report, ("seconds_per_shot", "seconds_per_pair"))
     if not report["refused"]:
         _finite(report, FIGURES)
