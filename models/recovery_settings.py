@@ -278,6 +278,18 @@ class ToolcurveSettings:
     min_nail_aspect: float = param(
         3.0, lo=1.0, hi=100.0, doc="the nail band's length over its width at least"
     )
+    dark_fraction: float = param(
+        0.1,
+        lo=0.0,
+        hi=1.0,
+        doc="the nail's first level at most this fraction of the field's median",
+    )
+    field_level: float = param(
+        0.05, lo=0.0, hi=1.0, doc="below this fraction of the 99th percentile: outside the field"
+    )
+    field_margin_px: float = param(
+        8.0, unit="px", lo=0.0, hi=100.0, doc="the exposed field's soft edge, left out"
+    )
     sign_ambiguous_below_deg: float = param(
         0.5, unit="deg", lo=0.0, hi=45.0, doc="below this tilt the two signs give one axis"
     )

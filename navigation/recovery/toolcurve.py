@@ -112,19 +112,69 @@ class ToolCurve:
         return float(np.clip(inside[0], self.lo_deg, self.hi_deg))
 
 
-def nail_band(smooth: np.ndarray, min_aspect: float = 3.0) -> tuple[np.ndarray, NailBand]:
+def nail_band(
+    smooth: np.ndarray, settings: ToolcurveSettings | None = None
+) -> tuple[np.ndarray, NailBand]:
     """The filled nail-band mask (bool) and its geometry; RecoveryRefused if there is none or
-    it is shorter than ``min_aspect`` times its width."""
-    logs = np.log1p(smooth)
-    threshold, _ = cv2.threshold(
-        cv2.normalize(logs, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8),
-        0,
-        255,
-        cv2.THRESH_BINARY + cv2.THRESH_OTSU,
+    it is shorter than ``settings.min_nail_aspect`` times its width.
+
+    The nail is the darkest class inside the exposed field (:func:`exposed_field`): the dark
+    side of Otsu's split of the field's log levels, capped at ``dark_fraction`` of its median
+    (titanium is near black on a hard shot without scatter); where that holds no band (scatter
+    and glare lift the nail to a fraction of the bone's level), the dark side of Otsu's split
+    within that dark side.
+    """
+    s = settings or ToolcurveSettings()
+    field = exposed_field(smooth, s)
+    values = smooth[field]
+    first = _otsu_level(values)
+    levels = (
+        min(first, s.dark_fraction * float(np.median(values))),
+        _otsu_level(values[values < first]),
     )
-    level = np.exp(logs.min() + threshold / 255.0 * (logs.max() - logs.min())) - 1.0
-    # The titanium is nearly black: far darker than Otsu's split of the rest.
-    dark = (smooth < min(level, 0.1 * np.median(smooth))).astype(np.uint8)
+    refusal = RecoveryRefused("no nail band: nothing dark in the shot")
+    for level in levels:
+        try:
+            return _band_below(smooth, field, level, s.min_nail_aspect)
+        except RecoveryRefused as exc:
+            refusal = exc
+    raise refusal
+
+
+def exposed_field(smooth: np.ndarray, settings: ToolcurveSettings | None = None) -> np.ndarray:
+    """The intensifier's exposed field (bool, the shot's shape): the convex hull of the largest
+    region brighter than ``field_level`` of the shot's 99th percentile, less a margin of
+    ``field_margin_px`` (its edge is soft); the whole shot where the field fills it."""
+    s = settings or ToolcurveSettings()
+    lit = (smooth > s.field_level * np.percentile(smooth, 99)).astype(np.uint8)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(lit, connectivity=8)
+    if count < 2:
+        raise RecoveryRefused("no exposed field: the shot is dark")
+    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    hull = cv2.convexHull(cv2.findNonZero((labels == largest).astype(np.uint8)))
+    field = np.zeros_like(lit)
+    cv2.fillConvexPoly(field, hull, 1)
+    size = 2 * round(s.field_margin_px) + 1
+    return cv2.erode(field, np.ones((size, size), np.uint8)).astype(bool)  # borders stay
+
+
+def _otsu_level(values: np.ndarray) -> float:
+    """Otsu's split of ``values`` (> -1) on a log scale, as a level of ``values``."""
+    logs = np.log1p(values.astype(np.float32))
+    lo, hi = float(logs.min()), float(logs.max())
+    if hi <= lo:
+        return float(values.max())
+    scaled = ((logs - lo) / (hi - lo) * 255.0).astype(np.uint8).reshape(-1, 1)
+    threshold, _ = cv2.threshold(scaled, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    return float(np.exp(lo + threshold / 255.0 * (hi - lo)) - 1.0)
+
+
+def _band_below(
+    smooth: np.ndarray, field: np.ndarray, level: float, min_aspect: float
+) -> tuple[np.ndarray, NailBand]:
+    """The largest region of ``field`` darker than ``level``, filled, as a nail band; its tip is
+    the band end farther inside the field (the other end leaves it)."""
+    dark = (field & (smooth < level)).astype(np.uint8)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(dark, connectivity=8)
     if count < 2:
         raise RecoveryRefused("no nail band: nothing dark in the shot")
@@ -145,15 +195,21 @@ def nail_band(smooth: np.ndarray, min_aspect: float = 3.0) -> tuple[np.ndarray, 
     length = float(np.ptp(s))
     if width < 3.0 or length < min_aspect * width:
         raise RecoveryRefused(f"no nail band: the dark region is {length:.0f}x{width:.0f} px")
-    # The tip is the end of the band inside the shot; the other end leaves it.
-    h, w = smooth.shape
+    inside = cv2.distanceTransform(np.pad(field, 1).astype(np.uint8), cv2.DIST_L2, 5)[1:-1, 1:-1]
     ends = [mean + axis * s.min(), mean + axis * s.max()]
-    margin = [min(e[0], w - 1 - e[0], e[1], h - 1 - e[1]) for e in ends]
+    margin = [_depth_at(inside, e) for e in ends]
     if max(margin) < 3.0:
         raise RecoveryRefused("no nail tip in the shot: the band crosses it")
     tip = ends[int(np.argmax(margin))]
     direction = (tip - mean) / np.linalg.norm(tip - mean)
     return filled.astype(bool), NailBand(direction, tip, width, vt[1])
+
+
+def _depth_at(inside: np.ndarray, point_px: np.ndarray) -> float:
+    """Distance (px) from ``point_px`` (u, v) to the field's edge (0 outside the shot)."""
+    u, v = round(float(point_px[0])), round(float(point_px[1]))
+    h, w = inside.shape
+    return float(inside[v, u]) if 0 <= u < w and 0 <= v < h else 0.0
 
 
 def _median_width(mask: np.ndarray, across: np.ndarray, near_px=None, reach_px=60.0) -> float:
@@ -185,20 +241,22 @@ def hole_areas(
     """
     s = settings or ToolcurveSettings()
     smooth = cv2.GaussianBlur(image.astype(np.float32), (0, 0), s.smooth_sigma_px)
-    filled, band = nail_band(smooth, s.min_nail_aspect)
+    filled, band = nail_band(smooth, s)
     band_u8 = filled.astype(np.uint8)
     ring = cv2.dilate(band_u8, np.ones((15, 15), np.uint8)) & ~cv2.dilate(
         band_u8, np.ones((5, 5), np.uint8)
     )
     outside = float(np.median(smooth[ring.astype(bool)]))
-    # The apparent width at half the outside level (the dark mask misses the rod's thin edges).
+    metal = float(np.median(smooth[filled]))
+    level = metal + s.hole_level * (outside - metal)
+    # The apparent width at that level (the dark mask misses the rod's thin edges).
     near = cv2.dilate(band_u8, np.ones((9, 9), np.uint8)).astype(bool)
-    half = (near & (smooth < s.hole_level * outside)).astype(np.uint8)
+    half = (near & (smooth < level)).astype(np.uint8)
     contours, _ = cv2.findContours(half, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     cv2.drawContours(half, [max(contours, key=cv2.contourArea)], -1, 1, thickness=cv2.FILLED)
     half = half.astype(bool)
     inner = cv2.erode(band_u8, np.ones((3, 3), np.uint8)).astype(bool)
-    bright = (inner & (smooth > s.hole_level * outside)).astype(np.uint8)
+    bright = (inner & (smooth > level)).astype(np.uint8)
     contours, _ = cv2.findContours(bright, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     blobs = []
     for contour in contours:

@@ -38,7 +38,7 @@ def _case_recoverer(method: str, base: Scenario, shots: int = 1):
     and their imaging set-up: the C-arm's exact ``K`` (every case's) and the blur the C-arm's
     calibration measures on the same image chain."""
     nail = load_part("nails", base.nail.design)
-    recoverer = recoverer_for(method, nail, settings=base.recovery, shots=shots)
+    recoverer = recoverer_for(method, nail, settings=base.recovery, shots=shots, scenario=base)
     imaging = case_imaging(parts(base).carm.intrinsics(), measured_blur_px(base))
     return recoverer, imaging
 

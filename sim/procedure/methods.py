@@ -13,6 +13,7 @@ import numpy as np
 
 from models.nail import NailDesign
 from models.recovery_settings import RecoverySettings
+from models.scenario import Scenario
 from navigation.recovery import METHODS as NAVIGATION_METHODS
 from navigation.recovery import ImagingSetup, Recoverer, make_recoverer, needs_tool_curve
 
@@ -38,12 +39,14 @@ def recoverer_for(
     tool_curve=None,
     twin=None,
     shots: int = 1,
+    scenario: Scenario | None = None,
 ) -> Recoverer:
     """The :class:`~navigation.recovery.Recoverer` of ``method`` (one of :data:`METHODS`) for
     the design ``nail`` navigation knows, with the scenario's ``settings``.
 
-    ``toolcurve`` takes ``tool_curve``, by default the pre-operative database
-    (:func:`sim.procedure.setup.preoperative_tool_curve`); ``oracle`` reads the truth of
+    ``toolcurve`` takes ``tool_curve``, by default the pre-operative database imaged through
+    ``scenario``'s nail and X-ray chain (:func:`sim.procedure.setup.preoperative_tool_curve`;
+    default: the default scenario's); ``oracle`` reads the truth of
     ``twin`` at each shot; ``shots=2`` is the method's two-view mode.
     """
     if method == ORACLE:
@@ -59,5 +62,5 @@ def recoverer_for(
     if needs_tool_curve(method) and tool_curve is None:
         from sim.procedure.setup import preoperative_tool_curve
 
-        tool_curve = preoperative_tool_curve()
+        tool_curve = preoperative_tool_curve(scenario)
     return make_recoverer(method, nail, settings, tool_curve=tool_curve, shots=shots)

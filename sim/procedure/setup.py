@@ -11,15 +11,14 @@ the ``calibration`` error source off, navigation is given the twin's exact ``K``
 
 from __future__ import annotations
 
-import functools
 from collections import OrderedDict
 from collections.abc import Callable, Hashable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Generic, TypeVar
 
 import numpy as np
 
-from models.scenario import Scenario
+from models.scenario import Scenario, load_scenario
 from navigation.calibration.distortion import Distortion
 from navigation.calibration.hand_eye import nominal_robot_marker_from_robot_base
 from navigation.calibration.procedure import calibrate_from_plate_shots
@@ -64,6 +63,7 @@ class Kept(Generic[V]):
 
 _CALIBRATIONS: Kept[tuple[ImagingSetup, dict]] = Kept(KEPT)
 _REGISTRATIONS: Kept[tuple[np.ndarray, dict]] = Kept(KEPT)
+_TOOL_CURVES: Kept[dict] = Kept(KEPT)
 # With the rendered rig, 12 poses: the 24-pose spiral's outer poses tilt the temporary marker so
 # far that the rig's per-pose bias grows (oracle runs: 1.03 deg, 7.0 mm with 24; 0.41, 1.6 with 12)
 STEREO_PROTOCOL = HandEyeProtocol(n_poses=12)
@@ -134,14 +134,18 @@ def _register(scenario: Scenario) -> tuple[np.ndarray, dict]:
     return result.robot_marker_from_robot_base, scores
 
 
-@functools.lru_cache(maxsize=1)
-def preoperative_tool_curve():
-    """Seed 000's pre-operative database for the ``toolcurve`` method: hole areas of the nail
-    design rendered at 0-20 deg, one quadratic per hole (kept for the process)."""
+def preoperative_tool_curve(scenario: Scenario | None = None):
+    """Seed 000's pre-operative database for the ``toolcurve`` method: hole areas of the
+    scenario's nail design imaged at 0-20 deg through its X-ray chain (the C-arm that will
+    image it in surgery, its physics included), the leg and C-arm at the default scenario's
+    pose; one quadratic per hole (kept for the process, per design and chain)."""
     from sim.procedure.tool_curve import build_tool_curve
 
-    curve, _ = build_tool_curve()
-    return curve
+    default = load_scenario()
+    scenario = scenario or default
+    key = (scenario.nail.design, scenario.drill, scenario.xray)
+    base = replace(default, nail=scenario.nail, drill=scenario.drill, xray=scenario.xray)
+    return _TOOL_CURVES.get(key, lambda: build_tool_curve(base=base)[0])
 
 
 @dataclass(frozen=True)

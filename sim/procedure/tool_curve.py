@@ -83,10 +83,14 @@ def database(shots: list[TiltShot]) -> np.ndarray:
 
 
 def build_tool_curve(
-    angles_deg=PROTOCOL_DEG, seed: int = 0, save: str | Path | None = None
+    angles_deg=PROTOCOL_DEG,
+    seed: int = 0,
+    save: str | Path | None = None,
+    base: Scenario | None = None,
 ) -> tuple[dict[str, ToolCurve], np.ndarray]:
-    """The protocol's database and one fitted curve per hole; ``save`` writes the table (CSV)."""
-    shots = render_tilts(angles_deg, seed=seed)
+    """The protocol's database and one fitted curve per hole, imaged in ``base`` (default: the
+    default scenario); ``save`` writes the table (CSV)."""
+    shots = render_tilts(angles_deg, seed=seed, base=base)
     table = database(shots)
     names = list(shots[0].truth_xray)
     curve = {

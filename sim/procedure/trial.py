@@ -165,6 +165,7 @@ def run_trial(
         tool_curve=tool_curve,
         twin=twin,
         shots=shots,
+        scenario=twin.scenario,
     )
     settings = settings or GuidanceSettings.for_rate(1.0 / twin.period_s)
     devices = replace(twin.devices, imager=Tee(twin.devices.imager, log.took))

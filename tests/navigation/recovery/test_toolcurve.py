@@ -4,7 +4,12 @@ import pytest
 from models.catalogue import load_part
 from models.recovery_settings import ToolcurveSettings
 from navigation.recovery.result import RecoveryRefused
-from navigation.recovery.toolcurve import ToolCurve, ToolcurveRecoverer, hole_areas
+from navigation.recovery.toolcurve import (
+    ToolCurve,
+    ToolcurveRecoverer,
+    exposed_field,
+    hole_areas,
+)
 from sim.cases import axis_errors
 from sim.procedure.tool_curve import (
     PROTOCOL_DEG,
@@ -68,6 +73,42 @@ def test_hole_areas_finds_two_elliptic_holes(test_shots):
         )
         assert across < 0.3
     assert 60.0 < band.width_px < 100.0  # 11 mm at ~1.6x magnification, 0.22 mm px
+
+
+def _intensifier_shot(nail_level: float, seed: int = 0) -> np.ndarray:
+    """A synthetic lateral through an intensifier: black outside the round field, soft tissue
+    near full scale, the bone's shaft, and the nail (two 18 px holes) at ``nail_level``: on a
+    shot with scatter and glare the nail is a third of the bone's level, not near black."""
+    v, u = np.mgrid[0:1024, 0:1024]
+    image = np.full((1024, 1024), 250.0)
+    image[(v > 380) & (v < 600)] = 127.0  # the shaft, entering from the field's left edge
+    nail = (v > 462) & (v < 538) & (u < 730)
+    image[nail] = nail_level
+    for cu in (410.0, 620.0):
+        image[nail & ((u - cu) ** 2 + (v - 500.0) ** 2 < 18.0**2)] = 127.0
+    image[(u - 511.5) ** 2 + (v - 511.5) ** 2 > 500.0**2] = 0.0
+    image += np.random.default_rng(seed).normal(0.0, 3.0, image.shape)
+    return np.clip(image, 0, 255).astype(np.uint16)
+
+
+@pytest.mark.parametrize("nail_level", [68.0, 2.0])
+def test_the_band_is_the_darkest_class_inside_the_field_not_the_black_outside(nail_level):
+    blobs, band = hole_areas(_intensifier_shot(nail_level))
+    assert band.tip_px[0] == pytest.approx(730.0, abs=3.0)  # the end inside the field
+    assert band.width_px == pytest.approx(75.0, abs=3.0)  # rows 463-537
+    holes = sorted(blobs, key=lambda b: -b.area_px)[:2]
+    assert sorted(b.centre_px[0] for b in holes) == pytest.approx([410.0, 620.0], abs=1.0)
+    for blob in holes:  # the pixel count of a disc of radius 18 px, to its rim
+        assert blob.area_px == pytest.approx(np.pi * 18.0**2, rel=0.05)
+        assert blob.fill > 0.9
+
+
+def test_the_exposed_field_is_the_round_field_less_its_soft_edge():
+    smooth = _intensifier_shot(68.0).astype(np.float32)
+    field = exposed_field(smooth)
+    radius = np.sqrt(field.sum() / np.pi)
+    assert radius == pytest.approx(500.0 - ToolcurveSettings().field_margin_px, abs=2.0)
+    assert exposed_field(np.full((64, 64), 100.0, np.float32)).all()  # no field edge: all
 
 
 def test_seed000_protocol_tilt_errors(database, test_shots):
