@@ -26,7 +26,10 @@ from models.robot import JOINT_NAMES, LaserRobot
 from models.tracker import PoseNoiseTracker, StereoCamera
 
 SCENES_DIR = Path(__file__).parent / "scenes"
-DEFAULT_SCENARIO = SCENES_DIR / "default.toml"
+DEFAULT_SCENARIO = SCENES_DIR / "default.toml"  # the library's: the ideal twin (analytic tests)
+# What every command runs when no scenario is named (issue 15): the default case imaged as a real
+# intensifier C-arm images it; the ideal twin is for ablations and analytic tests.
+COMMAND_SCENARIO = SCENES_DIR / "realistic.toml"
 
 Vec3 = tuple[float, float, float]
 

@@ -12,11 +12,15 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede im
 
 from hardware.igtl import DEFAULT_PORT as IGTL_PORT
 from models.config import ConfigError
-from models.scenario import load_scenario, parts
+from models.scenario import COMMAND_SCENARIO, load_scenario, parts
 from sim.outputs import check_out_dir, check_out_file, remove_stale
 from sim.procedure.methods import METHODS
 
 BENCH_NAMES = ("drr", "tracking", "calibration", "recovery", "loop")
+SCENARIO_HELP = (
+    "scenario TOML (default: models/scenes/realistic.toml, the case as a real intensifier C-arm "
+    "images it; models/scenes/default.toml is the ideal twin)"
+)
 EXIT_REFUSED = 3  # navigation refused: `run` to guide, `calibrate` the calibration
 
 
@@ -45,13 +49,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
     scene = sub.add_parser("scene", help="build a scenario's MuJoCo scene and export its MJCF")
-    scene.add_argument("--scenario", type=Path, help="scenario TOML (default: the default scene)")
+    scene.add_argument("--scenario", type=Path, default=COMMAND_SCENARIO, help=SCENARIO_HELP)
     scene.add_argument("--mjcf", type=Path, required=True, help="where to write the MJCF")
     scene.add_argument("--overview", type=Path, help="also render the overview camera to a PNG")
     scene.set_defaults(func=_scene)
 
     calibrate = sub.add_parser("calibrate", help="calibrate the C-arm from tracked plate shots")
-    calibrate.add_argument("--scenario", type=Path, help="scenario TOML (default: the default)")
+    calibrate.add_argument("--scenario", type=Path, default=COMMAND_SCENARIO, help=SCENARIO_HELP)
     calibrate.add_argument(
         "--out", type=Path, default=Path("runs/calibration"), help="output folder (%(default)s)"
     )
@@ -73,7 +77,7 @@ def _parser() -> argparse.ArgumentParser:
     calibrate.set_defaults(func=_calibrate)
 
     run = sub.add_parser("run", help="one closed-loop procedure: image, guide, drill, score")
-    run.add_argument("--scenario", type=Path, help="scenario TOML (default: the default)")
+    run.add_argument("--scenario", type=Path, default=COMMAND_SCENARIO, help=SCENARIO_HELP)
     run.add_argument(
         "--out", type=Path, default=Path("runs/default"), help="output folder (%(default)s)"
     )
@@ -125,7 +129,7 @@ def _parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_run)
 
     register = sub.add_parser("register-robot", help="hand-eye registration of the robot marker")
-    register.add_argument("--scenario", type=Path, help="scenario TOML (default: the default)")
+    register.add_argument("--scenario", type=Path, default=COMMAND_SCENARIO, help=SCENARIO_HELP)
     register.add_argument(
         "--out", type=Path, default=Path("runs/registration"), help="output folder (%(default)s)"
     )

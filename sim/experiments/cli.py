@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+from models.scenario import COMMAND_SCENARIO
 from sim.outputs import check_out_file
 from sim.procedure.methods import METHODS, ORACLE
 
@@ -40,7 +41,13 @@ def add_experiment_parser(subparsers: argparse._SubParsersAction) -> argparse.Ar
     )
     recovery.add_argument("--shots", type=int, required=True, help="number of cases N")
     recovery.add_argument("--seed", type=int, default=0, help="seed of the first batch")
-    recovery.add_argument("--scenario", type=Path, help="base scenario TOML (default: default)")
+    recovery.add_argument(
+        "--scenario",
+        type=Path,
+        default=COMMAND_SCENARIO,
+        help="base scenario TOML (default: models/scenes/realistic.toml, the realistic twin; "
+        "models/scenes/default.toml is the ideal one)",
+    )
     recovery.add_argument("--method", choices=SHOT_METHODS, default="model", help="recovery")
     recovery.add_argument(
         "--two-shot",

@@ -66,7 +66,10 @@ class SweepFile:
     """The top-level scalar keys of a sweep config (the tables are parsed apart)."""
 
     name: str = param(doc="sweep name, used in reports and as the default output folder")
-    scenario: str = param("default", doc="base scenario: a scene name or a .toml path")
+    scenario: str = param(
+        "realistic",
+        doc="base scenario: a scene name or a .toml path (realistic: the realistic twin)",
+    )
     methods: tuple[str, ...] = param(
         ("model",),
         choices=METHODS,

@@ -13,9 +13,12 @@ import pytest
 from hardware.emulator.emulator import RobotEmulator
 from hardware.emulator.streams import SocketServerStream
 from models.catalogue import load_part
+from models.scenario import SCENES_DIR
 from sim.backends.robot import SimRobot
 from sim.cli import EXIT_REFUSED, main
 from sim.experiments.bench import bench_drr
+
+IDEAL = ["--scenario", str(SCENES_DIR / "default.toml")]  # the ideal twin: the cheaper shots
 
 
 def test_scene_writes_a_loadable_mjcf_and_an_overview(tmp_path, capsys):
@@ -25,6 +28,7 @@ def test_scene_writes_a_loadable_mjcf_and_an_overview(tmp_path, capsys):
     assert png.stat().st_size > 10_000
     out = capsys.readouterr().out
     assert str(mjcf) in out and str(png) in out
+    assert "scenario 'realistic'" in out  # what every command runs when none is named
 
 
 def test_an_unknown_scenario_key_is_refused_by_name(tmp_path, capsys):
@@ -50,7 +54,7 @@ def test_a_run_uses_the_calibration_and_registration_files_it_is_given(
     # through the twin's devices, a short protocol: 4 poses of 0.5 s of tracker frames (not 8 of
     # 10 s; the full protocol's figures: test_calibration_bench's slow test, test_procedure)
     args = ["--poses", "4", "--frames", "30"]
-    assert main(["calibrate", "--out", str(tmp_path / "cal"), *args]) == 0
+    assert main(["calibrate", "--out", str(tmp_path / "cal"), *IDEAL, *args]) == 0
     cal_file = tmp_path / "cal/calibration.json"
     written = json.loads(cal_file.read_text())
     assert written["devices"] == {"carm": "sim", "tracker": "sim"}
@@ -67,7 +71,7 @@ def test_a_run_uses_the_calibration_and_registration_files_it_is_given(
     monkeypatch.setattr(SimRobot, "move_to", _never)
     monkeypatch.setattr("sys.stdin", io.StringIO("\n"))  # Enter: the marker is on the emitter
     try:
-        robot = ["--robot", f"serial:{stream.url}", "--poses", "6", "--frames", "5"]
+        robot = [*IDEAL, "--robot", f"serial:{stream.url}", "--poses", "6", "--frames", "5"]
         assert main(["register-robot", "--out", str(tmp_path / "reg"), *robot]) == 0
     finally:
         emulator.stop()
@@ -83,7 +87,7 @@ def test_a_run_uses_the_calibration_and_registration_files_it_is_given(
     written_reg = json.loads(reg_file.read_text())["robot_marker_from_robot_base"]
     np.testing.assert_array_equal(load_registration(reg_file), written_reg)
     out = tmp_path / "run"
-    args = ["run", "--method", "oracle", "--out", str(out)]
+    args = ["run", *IDEAL, "--method", "oracle", "--out", str(out)]
     assert main([*args, "--calibration", str(cal_file), "--registration", str(reg_file)]) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["calibration"] == {"from_file": str(cal_file)}

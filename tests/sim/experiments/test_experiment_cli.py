@@ -48,7 +48,11 @@ def test_recovery_writes_the_figures_of_its_shots(tmp_path, capsys):
 
 def test_recovery_of_two_shot_pairs(tmp_path):
     out = tmp_path / "two.json"
-    assert main(["experiment", "recovery", "--shots", "1", "--two-shot", "--json", str(out)]) == 0
+    ideal = ["--scenario", str(SCENES_DIR / "default.toml")]
+    assert (
+        main(["experiment", "recovery", "--shots", "1", "--two-shot", *ideal, "--json", str(out)])
+        == 0
+    )
     report = json.loads(out.read_text())
     assert report["two_shot"] and report["shots"] == 1 and report["shots_per_case"] == 2
     assert report["refused"] in (0, 1) and report["false_positives"] == 0
