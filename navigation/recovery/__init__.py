@@ -13,13 +13,19 @@ from navigation.recovery.imaging import ImagingSetup, undistorted
 from navigation.recovery.model import ModelRecoverer
 from navigation.recovery.positioning_aid import PositioningAid, positioning_aid, resolve_sign
 from navigation.recovery.recoverer import PairRecoverer, Recoverer
-from navigation.recovery.registry import METHODS, make_recoverer, needs_tool_curve
+from navigation.recovery.registry import (
+    METHODS,
+    TWO_SHOT_METHODS,
+    make_recoverer,
+    needs_tool_curve,
+)
 from navigation.recovery.result import HoleEstimate, Recovery, RecoveryRefused, check_shot
 from navigation.recovery.toolcurve import HoleBlob, ToolCurve, ToolcurveRecoverer, hole_areas
 from navigation.recovery.twoshot import TwoShotRecoverer, recover_two_shots
 
 __all__ = [
     "METHODS",
+    "TWO_SHOT_METHODS",
     "Ellipse",
     "FrontoparallelRecoverer",
     "HoleBlob",

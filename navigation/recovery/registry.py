@@ -19,7 +19,7 @@ from navigation.recovery.recoverer import Recoverer
 from navigation.recovery.toolcurve import ToolCurve, ToolcurveRecoverer
 from navigation.recovery.twoshot import TwoShotRecoverer
 
-__all__ = ["METHODS", "make_recoverer", "needs_tool_curve"]
+__all__ = ["METHODS", "TWO_SHOT_METHODS", "make_recoverer", "needs_tool_curve"]
 
 ToolCurves = ToolCurve | Mapping[str, ToolCurve]
 
@@ -49,6 +49,7 @@ _REGISTRY: dict[str, _Entry] = {
     "toolcurve": _Entry(_toolcurve, needs_tool_curve=True),
 }
 METHODS: tuple[str, ...] = tuple(_REGISTRY)
+TWO_SHOT_METHODS: tuple[str, ...] = tuple(m for m, e in _REGISTRY.items() if e.pair is not None)
 
 
 def needs_tool_curve(method: str) -> bool:
@@ -77,8 +78,8 @@ def make_recoverer(
     if shots != 2:
         raise ValueError(f"shots must be 1 or 2, got {shots}")
     if entry.pair is None:
-        two = [m for m, e in _REGISTRY.items() if e.pair is not None]
-        raise ValueError(f"method {method!r} has no two-shot mode (two-shot: {', '.join(two)})")
+        two = ", ".join(TWO_SHOT_METHODS)
+        raise ValueError(f"method {method!r} has no two-shot mode (two-shot: {two})")
     return entry.pair(recoverer)
 
 

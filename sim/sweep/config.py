@@ -3,10 +3,11 @@
 A sweep config names a base scenario and says what to vary::
 
     name = "accuracy"
-    scenario = "default"            # a scene of models/scenes/, or a .toml path (relative to here)
+    scenario = "realistic"          # a scene of models/scenes/, or a .toml path (relative to here)
     methods = ["model", "oracle"]   # every case is run with every method
     trials = 100                    # cases; the grid points are cycled through them
     seed = 0                        # root of every per-trial seed
+    shots = 1                       # views each recovery fits together (2: two-shot methods)
 
     [overrides]                     # fixed dotted scenario keys
     "errors.calibration" = false
@@ -39,6 +40,7 @@ from typing import Any
 from models.config import ConfigError, describe, from_mapping, load_toml, param
 from models.procedure import ErrorSources
 from models.scenario import SCENES_DIR, Scenario, load_scenario, parts
+from navigation.recovery import TWO_SHOT_METHODS
 from sim.procedure.methods import METHODS
 from sim.sweep.overrides import apply_overrides, leaf_hint
 
@@ -77,6 +79,9 @@ class SweepFile:
     )
     trials: int = param(20, lo=1, hi=1_000_000, doc="number of cases")
     seed: int = param(0, lo=0, hi=2**63 - 1, doc="root seed of the per-trial seeds")
+    shots: int = param(
+        1, lo=1, hi=2, doc="views each recovery fits together: 1, or 2 (the two-shot fit)"
+    )
     error_budget: ErrorBudget = param(ErrorBudget(), doc="error-budget mode")
 
 
@@ -114,6 +119,7 @@ class SweepConfig:
     grid: tuple[GridAxis, ...]
     distributions: tuple[Distribution, ...]
     error_budget: ErrorBudget
+    shots: int = 1  # views each recovery fits together (2: the methods' two-shot fit)
 
     @property
     def swept_keys(self) -> tuple[str, ...]:
@@ -124,7 +130,7 @@ class SweepConfig:
         """A copy with fields replaced (``trials`` or ``methods`` from the command line)."""
         if "methods" in changes:
             for method in changes["methods"]:
-                _check_method(method, f"{self.path}: methods")
+                _check_method(method, f"{self.path}: methods", self.shots)
         return dataclasses.replace(self, **changes)
 
     def fingerprint(self) -> str:
@@ -151,6 +157,8 @@ class SweepConfig:
             },
             "error_budget": dataclasses.asdict(self.error_budget),
         }
+        if self.shots != 1:  # only then: the one-shot sweeps' fingerprints stay as they were
+            out["shots"] = self.shots
         if with_trials:
             out["trials"] = self.trials
         return out
@@ -174,7 +182,7 @@ def _parse(path: Path, data: dict[str, Any]) -> SweepConfig:
         data["error_budget"] = {"enabled": data["error_budget"]}
     top = from_mapping(SweepFile, data)
     for method in top.methods:
-        _check_method(method, "methods")
+        _check_method(method, "methods", top.shots)
     if len(set(top.methods)) != len(top.methods):
         raise ConfigError(f"methods: a method is given twice: {list(top.methods)}")
     scenario_path = _scenario_path(top.scenario, path.parent)
@@ -201,6 +209,7 @@ def _parse(path: Path, data: dict[str, Any]) -> SweepConfig:
         grid=axes,
         distributions=dists,
         error_budget=top.error_budget,
+        shots=top.shots,
     )
 
 
@@ -237,9 +246,14 @@ def _table(value: Any, name: str) -> dict[str, Any]:
     return dict(value)
 
 
-def _check_method(method: str, key: str) -> None:
+def _check_method(method: str, key: str, shots: int = 1) -> None:
     if method not in METHODS:
         raise ConfigError(f"{key} = {method!r}: not one of {', '.join(METHODS)}")
+    if shots == 2 and method not in TWO_SHOT_METHODS:
+        raise ConfigError(
+            f"{key} = {method!r}: no two-shot mode for shots = 2 (two-shot: "
+            f"{', '.join(TWO_SHOT_METHODS)})"
+        )
 
 
 def _scenario_path(name: str, here: Path) -> Path:

@@ -47,6 +47,7 @@ class TrialSpec:
     params: tuple[tuple[str, Any], ...]  # the case's grid values and draws, dotted keys
     errors: tuple[tuple[str, bool], ...]  # the variant's `errors.*` switches (empty: as given)
     base: Scenario
+    shots: int = 1  # views the recovery fits together
 
     def scenario(self) -> Scenario:
         """The base scenario with the case's values and the variant's switches applied."""
@@ -123,4 +124,14 @@ def plan(config: SweepConfig, skip: frozenset[int] = frozenset()) -> Iterator[Tr
                 index = (case * len(config.methods) + m) * len(kinds) + v
                 if index not in skip:
                     errors = variant_errors(variant)
-                    yield TrialSpec(index, case, method, variant, seed, params, errors, config.base)
+                    yield TrialSpec(
+                        index,
+                        case,
+                        method,
+                        variant,
+                        seed,
+                        params,
+                        errors,
+                        config.base,
+                        config.shots,
+                    )

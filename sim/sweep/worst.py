@@ -37,6 +37,6 @@ def record_worst(config: SweepConfig, rows: list[dict[str, Any]], k: int, out: P
     paths = []
     for index in wanted:
         spec = specs[index]
-        result = run_trial(spec.scenario(), spec.method, seed=spec.seed)
+        result = run_trial(spec.scenario(), spec.method, seed=spec.seed, shots=spec.shots)
         paths.append(record_trial(result, out / "worst" / f"trial-{index:06d}.rrd"))
     return paths

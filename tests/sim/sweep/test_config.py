@@ -10,6 +10,7 @@ from models.config import ConfigError
 from models.scenario import load_scenario
 from sim.sweep.config import ERROR_SOURCES, load_sweep_config
 from sim.sweep.overrides import apply_overrides, leaf_hint
+from sim.sweep.trials import plan
 
 CONFIGS = Path(__file__).parents[3] / "sim" / "experiments"
 
@@ -115,6 +116,8 @@ def test_error_budget_true_is_a_shorthand(tmp_path):
             ["errors.tracking", "error budget"],
         ),
         ('name = "x"\n[error_budget]\nrank_by = "speed"\n', ["error_budget.rank_by", "speed"]),
+        ('name = "x"\nshots = 3\n', ["shots", "out of range"]),
+        ('name = "x"\nshots = 2\nmethods = ["model", "oracle"]\n', ["oracle", "two-shot"]),
     ],
 )
 def test_errors_name_the_key(tmp_path, text, words):
@@ -170,3 +173,14 @@ def test_a_grid_varies_a_recovery_setting_checked_like_any_key():
         apply_overrides(base, {"recovery.model.max_chi": 0.5})
     with pytest.raises(ConfigError, match=r"recovery\.model\.depth_scan = .*needs 0 < lo <= hi"):
         apply_overrides(base, {"recovery.model.depth_scan": [1.1, 0.9, 3]})
+
+
+def test_a_two_shot_sweep_plans_two_shot_trials_and_keeps_one_shot_fingerprints(tmp_path):
+    one = _load(tmp_path, 'name = "x"\nscenario = "default"\n')
+    also_one = _load(tmp_path, 'name = "x"\nscenario = "default"\nshots = 1\n')
+    two = _load(tmp_path, 'name = "x"\nscenario = "default"\nshots = 2\n')
+    assert (one.shots, two.shots) == (1, 2)
+    assert one.fingerprint() == also_one.fingerprint() != two.fingerprint()
+    assert {spec.shots for spec in plan(two)} == {2} and {s.shots for s in plan(one)} == {1}
+    with pytest.raises(ConfigError, match="two-shot"):
+        two.with_changes(methods=("frontoparallel",))
