@@ -54,11 +54,35 @@ class StereoCamera:
 
 @dataclass(frozen=True, kw_only=True)
 class PoseNoiseTracker:
-    """A commercial tracker modelled by its pose noise, rate and latency (Polaris Vega class)."""
+    """A commercial tracker modelled by its LED-position errors, rate and latency (Polaris Vega
+    class): per frame noise (white, or correlated over ``jitter_correlation_s``) and, where
+    ``bias_rms_mm`` > 0, the unit's static error that varies smoothly over its working volume
+    (the same for every measurement of the unit; ``sim/backends/tracker_bias.py``).  A marker
+    nearer than ``min_range_mm`` or farther than ``max_range_mm`` along the depth is not
+    reported."""
 
     name: str = param(doc="catalogue name")
-    position_rms_mm: float = param(unit="mm", lo=0.0, hi=5.0, doc="volumetric RMS of a marker")
+    position_rms_mm: float = param(
+        unit="mm", lo=0.0, hi=5.0, doc="3-D RMS of one LED position's frame-to-frame noise"
+    )
     frame_rate_hz: float = param(unit="Hz", lo=1.0, hi=1000.0, doc="frame rate")
     latency_ms: float = param(unit="ms", lo=0.0, hi=200.0, doc="measurement to report latency")
     min_range_mm: float = param(unit="mm", lo=100.0, hi=5000.0, doc="nearest working distance")
     max_range_mm: float = param(unit="mm", lo=100.0, hi=5000.0, doc="farthest working distance")
+    jitter_correlation_s: float = param(
+        0.0, unit="s", lo=0.0, hi=10.0, doc="correlation time of the frame noise (0: white)"
+    )
+    bias_rms_mm: float = param(
+        0.0,
+        unit="mm",
+        lo=0.0,
+        hi=5.0,
+        doc="3-D RMS over the working volume of the unit's static, position-dependent error",
+    )
+    bias_length_mm: float = param(
+        400.0, unit="mm", lo=10.0, hi=10000.0, doc="correlation length of the static error"
+    )
+    bias_depth_ratio: float = param(
+        1.0, lo=0.1, hi=10.0, doc="the static error along the depth (z) over that across it"
+    )
+    bias_seed: int = param(0, lo=0, hi=2**31 - 1, doc="which unit: its static error's seed")

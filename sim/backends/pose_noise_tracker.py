@@ -1,8 +1,11 @@
-"""A tracker modelled by its LED-position noise (the Polaris-class profile of ``models.tracker``).
+"""A tracker modelled by its LED-position errors (the Polaris-class profiles of ``models.tracker``).
 
-It reports, in the ``tracker`` frame, where a marker's LEDs are, each coordinate with independent
-normal noise of ``position_rms_mm / sqrt(3)`` (so the 3-D RMS is the profile's figure), averaged
-over ``n_frames`` frames as a static phase would.  Navigation fits the pose from these points.
+It reports, in the ``tracker`` frame, where a marker's LEDs are: the truth, plus the unit's
+static error there (:mod:`sim.backends.tracker_bias`, where the profile has one), plus frame
+noise of ``position_rms_mm / sqrt(3)`` per coordinate (so its 3-D RMS is the profile's figure),
+white or, with ``jitter_correlation_s``, correlated from frame to frame (a first-order
+autoregression at the frame rate, its state kept per marker), averaged over ``n_frames`` frames
+as a static phase would.  Navigation fits the pose from these points.
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ import mujoco
 import numpy as np
 
 from models.tracker import PoseNoiseTracker
+from sim.backends.tracker_bias import bias_field
 from sim.scene import names
 from sim.units import mm_from_m
 
@@ -29,7 +33,9 @@ class PoseNoiseTrackerSim:
         self.profile = profile
         self.tracker_from_world = np.linalg.inv(world_from_tracker)
         self.rng = rng
+        self.bias = bias_field(profile)
         self._ids: dict[str, list[int]] = {}
+        self._jitter: dict[str, np.ndarray] = {}  # each marker's correlated frame noise, mm
 
     def true_leds_mm(self, data: mujoco.MjData, owner: str) -> np.ndarray:
         """(n, 3) the true LED centres of ``owner``'s marker in the tracker frame, mm."""
@@ -52,8 +58,32 @@ class PoseNoiseTrackerSim:
         return ids
 
     def measure_leds_mm(self, data: mujoco.MjData, owner: str, n_frames: int = 1) -> np.ndarray:
-        """(n, 3) measured LED centres, the mean of ``n_frames`` noisy frames, mm."""
+        """(n, 3) measured LED centres, the mean of ``n_frames`` frames, mm."""
         truth = self.true_leds_mm(data, owner)
         sigma = self.profile.position_rms_mm / np.sqrt(3.0)
-        noise = self.rng.normal(0.0, sigma, size=(n_frames, *truth.shape)).mean(axis=0)
-        return truth + noise
+        if self.profile.jitter_correlation_s > 0.0:
+            noise = self._correlated_noise(owner, truth.shape, sigma, n_frames)
+        else:
+            noise = self.rng.normal(0.0, sigma, size=(n_frames, *truth.shape)).mean(axis=0)
+        static = 0.0 if self.bias is None else self.bias.at(truth)
+        return truth + static + noise
+
+    def in_volume(self, leds_mm: np.ndarray) -> bool:
+        """Whether every LED (n, 3), ``tracker`` frame, lies within the working depths."""
+        depth = np.asarray(leds_mm, float)[:, 2]
+        return bool(
+            np.all((depth >= self.profile.min_range_mm) & (depth <= self.profile.max_range_mm))
+        )
+
+    def _correlated_noise(self, owner: str, shape, sigma: float, n_frames: int) -> np.ndarray:
+        """The mean of ``n_frames`` frames of ``owner``'s autoregressive frame noise."""
+        rho = float(np.exp(-1.0 / (self.profile.frame_rate_hz * self.profile.jitter_correlation_s)))
+        state = self._jitter.get(owner)
+        if state is None or state.shape != shape:
+            state = self.rng.normal(0.0, sigma, size=shape)  # its stationary spread
+        total = np.zeros(shape)
+        for _ in range(n_frames):
+            state = rho * state + np.sqrt(1.0 - rho**2) * self.rng.normal(0.0, sigma, size=shape)
+            total += state
+        self._jitter[owner] = state
+        return total / n_frames

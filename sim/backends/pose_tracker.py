@@ -3,7 +3,8 @@
 Like the commercial device it models, it reports poses, fitted from the LED positions it
 measures (with ``navigation.tracking.fit_marker_pose``, the fit a device does in its firmware).
 A frame measured at time ``t`` is delivered ``latency_ms`` later, stamped ``t``.  Markers named in
-``hidden`` are reported missing (covered by a hand, out of view).
+``hidden`` are reported missing (covered by a hand, out of view), and so is a marker outside the
+profile's working depths.
 """
 
 from __future__ import annotations
@@ -54,6 +55,9 @@ class SimPoseTracker:
                 missing[name] = "marker not visible to the tracker"
                 continue
             leds = self.leds.measure_leds_mm(self.data, name)
+            if not self.leds.in_volume(leds):
+                missing[name] = "marker outside the tracker's working volume"
+                continue
             try:
                 pose = fit_marker_pose(self.markers[name].points_mm, leds, timestamp_s=now)
             except TrackingError as exc:
