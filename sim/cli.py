@@ -13,6 +13,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede im
 from hardware.igtl import DEFAULT_PORT as IGTL_PORT
 from models.config import ConfigError
 from models.scenario import COMMAND_SCENARIO, load_scenario, parts
+from navigation.recovery import TWO_SHOT_METHODS
 from sim.outputs import check_out_dir, check_out_file, remove_stale
 from sim.procedure.methods import METHODS
 
@@ -93,8 +94,8 @@ def _parser() -> argparse.ArgumentParser:
         "--shots",
         type=int,
         choices=(1, 2),
-        default=1,
-        help="views recovered together: 1, or 2 (the model method's two-shot fit; default 1)",
+        help="views recovered together: 1, or 2 (the two-shot fit; default 2 for a method that "
+        "has one, model: on the realistic twin one shot guides wrong axes, two did not)",
     )
     run.add_argument(
         "--calibration",
@@ -273,7 +274,7 @@ def _run(args: argparse.Namespace) -> int:
                 robot_url=robot_url,
                 tracker=args.tracker,
                 carm=args.carm,
-                shots=args.shots,
+                shots=default_shots(args.method) if args.shots is None else args.shots,
                 stage=_stage_printer("run"),
                 given=given,
                 feed=feed,
@@ -295,6 +296,14 @@ def _run(args: argparse.Namespace) -> int:
         print(f"distalnav run: refused: {result.report['refusal_reason']}", file=sys.stderr)
         return EXIT_REFUSED
     return 0
+
+
+def default_shots(method: str) -> int:
+    """The views ``run`` recovers together unless told: 2 for a method with a two-shot fit.
+
+    On the realistic twin the one-shot ``model`` fit lit the laser on 8 of 120 holes past 1 deg
+    or 1 mm (``polaris_realistic``); with a second view none (docs/results.md)."""
+    return 2 if method in TWO_SHOT_METHODS else 1
 
 
 @contextlib.contextmanager

@@ -15,7 +15,7 @@ from hardware.emulator.streams import SocketServerStream
 from models.catalogue import load_part
 from models.scenario import SCENES_DIR
 from sim.backends.robot import SimRobot
-from sim.cli import EXIT_REFUSED, main
+from sim.cli import EXIT_REFUSED, default_shots, main
 from sim.experiments.bench import bench_drr
 
 IDEAL = ["--scenario", str(SCENES_DIR / "default.toml")]  # the ideal twin: the cheaper shots
@@ -96,6 +96,11 @@ def test_a_run_uses_the_calibration_and_registration_files_it_is_given(
     assert f"the C-arm calibration of {cal_file}" in capsys.readouterr().err
 
 
+def test_a_run_takes_two_views_unless_told_where_its_method_can_fit_them():
+    assert default_shots("model") == 2
+    assert default_shots("frontoparallel") == default_shots("oracle") == 1
+
+
 def test_the_drr_bench_reports_its_medians():
     figures = bench_drr(repeats=1, warmup=1)
     assert figures["drr_repeats"] == 1
@@ -122,7 +127,7 @@ def test_a_run_writes_its_report_table_and_shots_which_replay_to_the_same_answer
     identical."""
     import pydicom
 
-    args = ["run", "--scenario", str(_fast_scenario(tmp_path)), "--method", "model"]
+    args = ["run", "--scenario", str(_fast_scenario(tmp_path)), "--method", "model", "--shots", "1"]
     first, second = tmp_path / "first", tmp_path / "second"
     assert main([*args, "--out", str(first)]) == 0
     report = json.loads((first / "report.json").read_text())
