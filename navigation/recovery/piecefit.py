@@ -215,7 +215,11 @@ class Roi:
         if np.count_nonzero(bright) < 50:
             bright = pair
         dif = (self.sqrt_counts[:, lag:] - self.sqrt_counts[:, :-lag])[bright]
-        self.noise = float(1.4826 * np.median(np.abs(dif - np.median(dif))) / np.sqrt(2.0))
+        spread = float(1.4826 * np.median(np.abs(dif - np.median(dif))) / np.sqrt(2.0))
+        # at least a grey level's rounding (variance 1/12) in sqrt(grey) at the region's level:
+        # on a shot without quantum noise the differences are mostly 0 and so is their spread
+        rounding = np.sqrt(1.0 / 12.0) / (2.0 * np.sqrt(max(float(np.median(self.counts)), 1.0)))
+        self.noise = max(spread, float(rounding))
         self.gain = 4.0 * self.noise**2  # grey levels per detected quantum
         self.offset: float | np.ndarray = 0.0  # a known log-background added to the basis
         positive = self.counts > 0

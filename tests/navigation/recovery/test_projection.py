@@ -158,3 +158,14 @@ def test_the_attenuation_hardening_and_level_columns_are_the_derivatives():
         scale = np.abs(numeric).max()
         assert scale > 1e-3, name
         assert np.abs(column - numeric).max() < 2e-3 * scale, name
+
+
+def test_the_noise_is_the_shot_s_own_and_at_least_a_grey_level_s_rounding():
+    """Poisson quanta of gain 1 give gain 1; a shot without quantum noise (its differences
+    mostly 0) keeps the rounding of its integer grey levels, so the fit never divides by 0."""
+    centre, along = np.array([512.0, 512.0]), np.array([1.0, 0.0])
+    noisy = np.random.default_rng(0).poisson(200.0, (1024, 1024)).astype(np.float64)
+    assert Roi(noisy, K, centre, along, 60.0, 40.0).gain == pytest.approx(1.0, rel=0.1)
+    flat = Roi(np.full((1024, 1024), 200.0), K, centre, along, 60.0, 40.0)
+    assert flat.noise == pytest.approx(np.sqrt(1.0 / 12.0) / (2.0 * np.sqrt(200.0)))
+    assert flat.gain > 0.0
