@@ -128,10 +128,9 @@ def nail_band(
     field = exposed_field(smooth, s)
     values = smooth[field]
     first = _otsu_level(values)
-    levels = (
-        min(first, s.dark_fraction * float(np.median(values))),
-        _otsu_level(values[values < first]),
-    )
+    darker = values[values < first]
+    levels = [min(first, s.dark_fraction * float(np.median(values)))]
+    levels += [_otsu_level(darker)] if darker.size else []
     refusal = RecoveryRefused("no nail band: nothing dark in the shot")
     for level in levels:
         try:
