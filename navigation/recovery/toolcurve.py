@@ -146,11 +146,10 @@ def exposed_field(smooth: np.ndarray, settings: ToolcurveSettings | None = None)
     ``field_margin_px`` (its edge is soft); the whole shot where the field fills it."""
     s = settings or ToolcurveSettings()
     lit = (smooth > s.field_level * np.percentile(smooth, 99)).astype(np.uint8)
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(lit, connectivity=8)
-    if count < 2:
+    contours, _ = cv2.findContours(lit, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    if not contours:
         raise RecoveryRefused("no exposed field: the shot is dark")
-    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    hull = cv2.convexHull(cv2.findNonZero((labels == largest).astype(np.uint8)))
+    hull = cv2.convexHull(max(contours, key=cv2.contourArea))  # of the outline: fast
     field = np.zeros_like(lit)
     cv2.fillConvexPoly(field, hull, 1)
     size = 2 * round(s.field_margin_px) + 1
