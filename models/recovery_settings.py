@@ -254,6 +254,13 @@ class ModelSettings:
         doc="the holes' own axes may differ this much (the nail's bend between them; about 1 "
         "% of Krettek's nails refused for their bend alone)",
     )
+    two_shot_max_hole_axis_spread_deg: float = param(
+        1.1,
+        unit="deg",
+        lo=0.0,
+        hi=90.0,
+        doc="the same when two views are fitted together (each hole's axis is better known)",
+    )
 
     def __post_init__(self) -> None:
         lo, hi, count = self.depth_scan

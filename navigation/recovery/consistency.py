@@ -25,6 +25,7 @@ def nail_consistency(
     nail_axes: list[np.ndarray],
     worst_chi: float,
     settings: ModelSettings | None = None,
+    max_hole_axis_spread_deg: float | None = None,
 ) -> tuple[dict[str, float], str | None]:
     """The checks that the fitted holes are one nail of this design: their quality figures and
     the first failed check's reason (None: all pass).
@@ -32,9 +33,12 @@ def nail_consistency(
     ``nail_axes`` are the fits' nail directions (unit, ``xray``), ``worst_chi`` the largest
     Pearson residual RMS.  In order: the holes' axes within ``max_hole_axis_spread_deg``, their
     spacing within ``max_spacing_error_mm`` of the design's, chi within ``max_chi``, the nail
-    axes within ``max_nail_axis_spread_deg``.
+    axes within ``max_nail_axis_spread_deg``; ``max_hole_axis_spread_deg`` replaces the
+    settings' first bound (the two-view fit's own).
     """
     s = settings or ModelSettings()
+    max_spread = s.max_hole_axis_spread_deg
+    max_spread = max_spread if max_hole_axis_spread_deg is None else max_hole_axis_spread_deg
     zs = [e.axis_xray.direction for e in estimates]
     hole_spread = max(line_angle_deg(a, b) for a in zs for b in zs)
     spread = max(line_angle_deg(a, b) for a in nail_axes for b in nail_axes)
@@ -45,9 +49,9 @@ def nail_consistency(
         "hole_spacing_error_mm": spacing,
         "hole_axis_spread_deg": hole_spread,
     }
-    if hole_spread > s.max_hole_axis_spread_deg:
+    if hole_spread > max_spread:
         reason = (
-            f"the holes' axes disagree by {hole_spread:.1f} deg > {s.max_hole_axis_spread_deg} "
+            f"the holes' axes disagree by {hole_spread:.1f} deg > {max_spread} "
             "(more than the nail can bend between them)"
         )
     elif spacing > s.max_spacing_error_mm:

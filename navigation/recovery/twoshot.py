@@ -103,7 +103,8 @@ def recover_two_shots(
                 },
             )
         )
-    quality, reason = nail_consistency(nail, estimates, nail_axes, worst, s)
+    spread = s.two_shot_max_hole_axis_spread_deg
+    quality, reason = nail_consistency(nail, estimates, nail_axes, worst, s, spread)
     quality["shots"] = 2.0
     if reason is not None:
         return Recovery.refused(recoverer.method, reason, **quality)
