@@ -233,9 +233,10 @@ def hole_areas(
 ) -> tuple[list[HoleBlob], NailBand]:
     """The bright hole-like blobs enclosed by the dark nail band, most distal first.
 
-    A hole pixel is inside the filled band and brighter than ``settings.hole_level`` of the
-    median level just outside the band.  Blobs touching the band's outline or smaller than
-    ``settings.min_hole_area_px`` are dropped; each blob's ``fill`` says how elliptic it is.
+    A hole pixel is inside the filled band and brighter than the metal's median level plus
+    ``settings.hole_level`` of its rise to the median level just outside the band.  Blobs
+    touching the band's outline or smaller than ``settings.min_hole_area_px`` are dropped; each
+    blob's ``fill`` says how elliptic it is.
     """
     s = settings or ToolcurveSettings()
     smooth = cv2.GaussianBlur(image.astype(np.float32), (0, 0), s.smooth_sigma_px)

@@ -141,11 +141,13 @@ def preoperative_tool_curve(scenario: Scenario | None = None):
     pose; one quadratic per hole (kept for the process, per design and chain)."""
     from sim.procedure.tool_curve import build_tool_curve
 
-    default = load_scenario()
-    scenario = scenario or default
-    key = (scenario.nail.design, scenario.drill, scenario.xray)
-    base = replace(default, nail=scenario.nail, drill=scenario.drill, xray=scenario.xray)
-    return _TOOL_CURVES.get(key, lambda: build_tool_curve(base=base)[0])
+    scenario = scenario or load_scenario()
+
+    def build():
+        base = replace(load_scenario(), nail=scenario.nail, drill=scenario.drill)
+        return build_tool_curve(base=replace(base, xray=scenario.xray))[0]
+
+    return _TOOL_CURVES.get((scenario.nail.design, scenario.drill, scenario.xray), build)
 
 
 @dataclass(frozen=True)
